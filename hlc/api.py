@@ -260,6 +260,18 @@ def plan_of(path: str | Path, model: str | None = None,
     return plan_model(path, model).plan
 
 
-def compile(path: str | Path, model: str | None = None, **kwargs: Any) -> CompiledModel:
-    """Compile a model file (``-m`` style `model` name optional) and load it."""
-    return compile_plan(plan_of(path, model, kwargs.pop("lib_dirs", None)), **kwargs)
+def compile(path: str | Path, model: str | None = None, *,
+            lib_dirs: list[Path] | None = None, options: CodegenOptions | None = None,
+            keep_c: str | Path | None = None, extra_cflags: tuple[str, ...] = (),
+            cache_root: str | Path | None = None) -> CompiledModel:
+    """Compile a model file (``-m`` style `model` name optional) and load it.
+
+    Through `hlc.driver.build_model`: an unchanged model (same .hlm files, options and hlc)
+    is served by the source-level cache without running the pipeline.
+    """
+    from hlc import driver
+    built = driver.build_model(path, model, lib_dirs, options=options,
+                               keep_c=Path(keep_c) if keep_c is not None else None,
+                               extra_cflags=extra_cflags,
+                               cache_root=Path(cache_root) if cache_root is not None else None)
+    return CompiledModel(built.build)

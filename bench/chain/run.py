@@ -12,13 +12,18 @@ hlc     build, in a fresh interpreter with a fresh build cache (``XDG_CACHE_HOME
                       model's own files (compile + link), both into the empty cache
           rebuild     `hlc build FILE -o EXE` run again (a new process, warm cache): the whole
                       pipeline up to C, then a cache hit instead of the C compiler
+          source-cache rebuild   `hlc.driver.build_model` in a new process (what `hlc build`
+                      does with the source-level cache): median of 3, no pipeline at all
+          cold end-to-end        `build_model` in a new process with an empty cache (the
+                      runtime library compiles on the second core while the front end runs)
         simulation: the built shared library loaded in this process (`hlc.api`), outputs = the
         2N states, best wall time of --repeats runs, and CVODE's statistics
 scipy   `solve_ivp(method="BDF")`, vectorized numpy rhs + analytic sparse (CSC) Jacobian
 CasADi  `casadi.integrator("F", "cvodes", ...)` on SX expressions (AD Jacobian, csparse)
 
-All three integrate t = 0..--stop-time with rtol = atol = --tolerance (hlc's atol is
-tolerance*nominal, and every nominal here is 1) and report --interval output points.  The
+All three integrate t = 0..--stop-time with rtol = --tolerance and atol = --atol-factor x
+--tolerance (default 0.1: hlc's runtime sets atol = 0.1 x tolerance x nominal since 94e50e9,
+and every nominal here is 1) and report --interval output points.  The
 final states are compared (normwise relative difference per quantity, phi and w, the larger
 one shown), and for N <= --ref-max against a tight CasADi run (tolerance 1e-10).
 
@@ -67,7 +72,7 @@ HLC = ROOT / ".venv" / "bin" / "hlc"
 def build_child(path: Path, out: Path, profile: bool = False) -> None:
     """Run the stages one by one in this (fresh) interpreter; write the timings as JSON."""
     t0 = time.perf_counter()
-    from hlc.driver import front_end
+    from hlc.driver import front_end, gc_paused
     from hlc.passes.reassemble import reassemble
     from hlc.passes.symbolic.to_dae import to_dae
     from hlc.codegen import build_files, find_toolchain, generate as codegen
@@ -79,9 +84,10 @@ def build_child(path: Path, out: Path, profile: bool = False) -> None:
     t = [time.perf_counter()]
     art = front_end(path)
     t.append(time.perf_counter())
-    dae = to_dae(art.flat)
-    t.append(time.perf_counter())
-    plan, _, _ = reassemble(dae)
+    with gc_paused():  # as hlc.driver.plan_model runs the passes
+        dae = to_dae(art.flat)
+        t.append(time.perf_counter())
+        plan, _, _ = reassemble(dae)
     t.append(time.perf_counter())
     files = codegen(plan)
     t.append(time.perf_counter())
@@ -94,10 +100,13 @@ def build_child(path: Path, out: Path, profile: bool = False) -> None:
         print(s.getvalue())
         return
     tc = find_toolchain()
+    cpu = [_children_cpu()]
     runtime_library(tc)
     t.append(time.perf_counter())
+    cpu.append(_children_cpu())
     res = build_files(files, toolchain=tc)
     t.append(time.perf_counter())
+    cpu.append(_children_cpu())
     hit = build_files(files, toolchain=tc)
     t.append(time.perf_counter())
     assert not res.cached and hit.cached
@@ -106,12 +115,20 @@ def build_child(path: Path, out: Path, profile: bool = False) -> None:
         "import": t_import, "front_end": t[1] - t[0], "to_dae": t[2] - t[1],
         "reassemble": t[3] - t[2], "passes": t[3] - t[1], "codegen": t[4] - t[3],
         "runtime_compile": t[5] - t[4], "model_compile": t[6] - t[5], "cache_hit": t[7] - t[6],
+        "runtime_compile_cpu": cpu[1] - cpu[0], "model_compile_cpu": cpu[2] - cpu[1],
         "flat_equations": art.balance.equations, "dae_equations": len(dae.equations),
         "states": len(plan.states), "reals": len(plan.reals),
         "jac_nnz": len(pat.rowind) if pat is not None else None,
         "c_files": len(files), "c_bytes": sum(len(v) for v in files.values()),
         "shared": str(res.shared), "exe": str(res.exe), "key": res.key, "dir": str(res.dir),
     }))
+
+
+def _children_cpu() -> float:
+    """CPU seconds (user + system) of the finished child processes (gcc) so far."""
+    import resource
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
 
 
 def hlc_build(n: int, path: Path, cache: Path, cap: float, rebuild_cap: float) -> dict:
@@ -139,7 +156,43 @@ def hlc_build(n: int, path: Path, cache: Path, cap: float, rebuild_cap: float) -
     else:  # the pipeline again plus the cache lookup, not re-run (it is the same work)
         b["rebuild"] = b["import"] + pipeline + b["cache_hit"]
         b["rebuild_measured"] = False
+    # the source-level cache (hlc.driver.build_model): a first call records the sources (the
+    # pipeline runs, the C build is a hit), then each rebuild in a new process is served
+    # without the pipeline; the median of 3 is reported
+    rebuild = [sys.executable, __file__, "_rebuild", str(path), str(cache / f"chain{n}")]
+    proc = subprocess.run(rebuild, env=env, capture_output=True, text=True, timeout=cap)
+    if proc.returncode != 0:
+        raise RuntimeError(f"build_model of N={n} failed:\n{proc.stdout}{proc.stderr}")
+    runs = []
+    for _ in range(3):
+        t0 = time.perf_counter()
+        proc = subprocess.run(rebuild, env=env, capture_output=True, text=True, timeout=cap)
+        runs.append(time.perf_counter() - t0)
+        if proc.returncode != 0 or "source cache hit" not in proc.stdout:
+            raise RuntimeError(f"rebuild of N={n} was no source-cache hit:\n{proc.stdout}"
+                               f"{proc.stderr}")
+    b["source_rebuild"], b["source_rebuild_runs"] = sorted(runs)[1], runs
+    # end to end, as `hlc build` runs it cold (hlc.driver.build_model in a new process, an
+    # empty cache: the runtime library compiles while the front end runs)
+    cold = cache / "cold"
+    t0 = time.perf_counter()
+    proc = subprocess.run([sys.executable, __file__, "_rebuild", str(path), str(cold / "exe")],
+                          env={**os.environ, "XDG_CACHE_HOME": str(cold)}, capture_output=True,
+                          text=True, timeout=cap)
+    b["cold_e2e"] = time.perf_counter() - t0
+    if proc.returncode != 0 or " built " not in proc.stdout:
+        raise RuntimeError(f"cold build_model of N={n} failed:\n{proc.stdout}{proc.stderr}")
+    shutil.rmtree(cold, ignore_errors=True)
     return b
+
+
+def rebuild_child(path: Path, out: Path) -> None:
+    """What `hlc build FILE -o OUT` does with the source-level cache (`build_model`)."""
+    from hlc.driver import build_model
+    out.parent.mkdir(parents=True, exist_ok=True)
+    built = build_model(path)
+    shutil.copyfile(built.build.exe, out)
+    print(f"{built.name}: {'source cache hit' if built.source_hit else 'built'} -> {out}")
 
 
 def hlc_simulate(n: int, build: dict, args) -> dict:
@@ -189,7 +242,8 @@ def scipy_run(n: int, args) -> dict:
             t0 = time.perf_counter()
             try:
                 sol = solve_ivp(model.rhs, (0.0, args.stop_time), np.zeros(2 * n),
-                                method="BDF", rtol=args.tolerance, atol=args.tolerance,
+                                method="BDF", rtol=args.tolerance,
+                                atol=args.atol_factor * args.tolerance,
                                 jac=model.jac, t_eval=t_eval)
             except _Timeout:
                 return {"time": None, "capped": True, "runs": runs,
@@ -214,7 +268,8 @@ def casadi_run(n: int, args, tolerance: float | None = None, repeats: int | None
     t0 = time.perf_counter()
     dae = reference.casadi_dae(n, generate.PARAMS)
     F = ca.integrator("F", "cvodes", dae, 0.0, grid[1:],
-                      {"abstol": tol, "reltol": tol, "max_num_steps": 10**8})
+                      {"abstol": args.atol_factor * tol, "reltol": tol,
+                       "max_num_steps": 10**8})
     setup = time.perf_counter() - t0
     runs, res = [], None
     for _ in range(repeats or args.repeats):
@@ -249,7 +304,8 @@ def fmt(x, spec=".2f", none="—"):
 
 def table(results: list[dict], args) -> str:
     cols = ["N", "states", "equations (flat / DAE)", "front end", "passes", "codegen",
-            "C compile (runtime + model)", "build total", "cached rebuild", "hlc sim",
+            "C compile (runtime + model)", "build total",
+            "cached rebuild (hlc build / source cache)", "hlc sim",
             "scipy BDF", "CasADi cvodes", "scipy / hlc", "CasADi / hlc",
             "max rel. diff (hlc-scipy, hlc-CasADi, scipy-CasADi)", "vs tight ref (hlc, scipy, CasADi)"]
     lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
@@ -264,7 +320,8 @@ def table(results: list[dict], args) -> str:
             fmt(b["front_end"]), fmt(b["passes"]), fmt(b["codegen"]),
             f"{b['c_compile']:.1f} ({b['runtime_compile']:.1f} + {b['model_compile']:.1f})",
             fmt(b["build_total"], ".1f"),
-            fmt(b["rebuild"], ".1f") + ("" if b["rebuild_measured"] else " (est.)"),
+            fmt(b["rebuild"], ".1f") + ("" if b["rebuild_measured"] else " (est.)")
+            + f" / {b['source_rebuild']:.2f}",
             fmt(h["time"], ".3f"), sc, fmt(c["time"], ".3f", "not run"),
             fmt(s["time"] / h["time"] if s["time"] else None, ".0f", "—") + ("x" if s["time"] else ""),
             fmt(c["time"] / h["time"] if c["time"] else None, ".1f", "—") + ("x" if c["time"] else ""),
@@ -344,11 +401,16 @@ def main(argv: list[str] | None = None) -> int:
     if argv[:1] == ["_build"]:
         build_child(Path(argv[1]), Path(argv[2]))
         return 0
+    if argv[:1] == ["_rebuild"]:
+        rebuild_child(Path(argv[1]), Path(argv[2]))
+        return 0
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--sizes", type=int, nargs="+", default=list(SIZES))
     ap.add_argument("--repeats", type=int, default=3, help="simulation runs, best reported")
     ap.add_argument("--stop-time", type=float, default=1.0)
     ap.add_argument("--tolerance", type=float, default=1e-6)
+    ap.add_argument("--atol-factor", type=float, default=0.1,
+                    help="scipy's and CasADi's atol = this x --tolerance (hlc's runtime: 0.1)")
     ap.add_argument("--interval", type=float, default=1e-3)
     ap.add_argument("--scipy-cap", type=float, default=600.0,
                     help="seconds of scipy per N (all its runs together)")
@@ -363,6 +425,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--casadi-repeats", type=int, help="CasADi runs (default: --repeats)")
     ap.add_argument("--json", type=Path, help="also write the raw results here")
     ap.add_argument("--keep", type=Path, help="folder for the models and the build cache")
+    ap.add_argument("--build-only", action="store_true",
+                    help="only the hlc build stages (no simulation, no tables)")
     ap.add_argument("--profile-build", type=int, metavar="N",
                     help="only cProfile hlc's front end + passes + codegen for this N")
     args = ap.parse_args(argv)
@@ -388,9 +452,14 @@ def main(argv: list[str] | None = None) -> int:
         b = hlc_build(n, path, cache, args.build_cap, args.rebuild_cap)
         print(f"   front {b['front_end']:.2f} passes {b['passes']:.2f} (to_dae {b['to_dae']:.2f}"
               f", reassemble {b['reassemble']:.2f}) codegen {b['codegen']:.2f} C "
-              f"{b['runtime_compile']:.1f}+{b['model_compile']:.1f} rebuild {b['rebuild']:.1f}"
+              f"{b['runtime_compile']:.1f}+{b['model_compile']:.1f} (gcc CPU "
+              f"{b['runtime_compile_cpu']:.1f}+{b['model_compile_cpu']:.1f}) rebuild {b['rebuild']:.1f}"
+              f" source-cache rebuild {b['source_rebuild']:.2f} {b['source_rebuild_runs']}"
+              f" cold end-to-end {b['cold_e2e']:.1f}"
               f" | states {b['states']} eqs {b['flat_equations']}/{b['dae_equations']} "
               f"C {b['c_bytes'] / 1e6:.1f} MB in {b['c_files']} files", flush=True)
+        if args.build_only:
+            continue
         h = hlc_simulate(n, b, args)
         print(f"   hlc sim {h['time']:.3f} s (runs {h['runs']}), steps {h['steps']} "
               f"rhs {h['rhs']} jac {h['jac']} {h['linsol']}", flush=True)

@@ -29,6 +29,7 @@ from pathlib import Path
 
 import hlc
 from hlc.codegen.cache import digest, locked_entry
+from hlc.codegen.context import COLD_MARKER
 from hlc.codegen.render import target_manifest
 from hlc.diagnostics import error
 
@@ -36,6 +37,7 @@ REPO = Path(hlc.__file__).resolve().parents[1]
 RUNTIME = REPO / "runtime"
 RUNTIME_CFLAGS = ("-std=c11", "-O2", "-fPIC")
 MODEL_CFLAGS = ("-std=c11", "-O1", "-fPIC")
+COLD_CFLAGS = ("-O0",)  # files of run-once code (their first lines hold COLD_MARKER)
 EXE_NAME, SHARED_NAME = "model", "libmodel.so"
 
 
@@ -213,6 +215,11 @@ def runtime_library(tc: Toolchain, *, target: str = "exe", extra_cflags: tuple[s
 # model artifacts
 # ------------------------------------------------------------------------------------------
 
+def file_cflags(text: str) -> tuple[str, ...]:
+    """Flags for one generated file beyond the model flags: -O0 for run-once code."""
+    return COLD_CFLAGS if COLD_MARKER in text[:4096] else ()
+
+
 def build_files(files: dict[str, str], *, target: str = "exe", toolchain: Toolchain | None = None,
           extra_cflags: tuple[str, ...] = (), keep_c: Path | None = None,
           cache_root: Path | None = None) -> BuildResult:
@@ -233,6 +240,7 @@ def build_files(files: dict[str, str], *, target: str = "exe", toolchain: Toolch
     link = tc.link_libs()
     shared_ld = list(tc.sundials.get("shared_ldflags", []))
     parts: list[bytes | str] = ["model", hlc.__version__, target, str(lib), " ".join(mflags),
+                                " ".join(COLD_CFLAGS),
                                 " ".join(link + shared_ld)]
     parts += _runtime_signature(tc, target, extra_cflags)
     for name in sorted(files):
@@ -252,8 +260,8 @@ def build_files(files: dict[str, str], *, target: str = "exe", toolchain: Toolch
             for name in srcs:
                 (work / name).write_text(files[name])
             objs = [work / (Path(n).stem + ".o") for n in srcs]
-            _parallel([[tc.cc, *mflags, "-c", n, "-o", o.name] for n, o in zip(srcs, objs)],
-                      work, log)
+            _parallel([[tc.cc, *mflags, *file_cflags(files[n]), "-c", n, "-o", o.name]
+                       for n, o in zip(srcs, objs)], work, log)
             objs_s = [str(o) for o in objs]
             _parallel([
                 [tc.cc, *objs_s, str(main_obj), str(lib), *link, "-o", str(exe)],

@@ -64,6 +64,16 @@ class FileContext:
     parts: list[Part] = field(default_factory=list)
     n_stmts: int = 0
 
+    @property
+    def cold(self) -> bool:
+        """Only run-once parts: the build compiles the file at -O0 (see `COLD_MARKER`)."""
+        return bool(self.parts) and all(q.cold for q in self.parts)
+
+
+# The first line of a file of run-once code (initialization); hlc.codegen.build compiles such
+# files at -O0: 1.5-2x faster to compile, and code that runs once gains nothing from -O1.
+COLD_MARKER = "/* hlc: run-once code (initialization), compiled at -O0 */"
+
 
 def _rows(values: list[str], per_line: int = 12) -> list[str]:
     return [", ".join(values[k:k + per_line]) + "," for k in range(0, len(values), per_line)]
@@ -79,6 +89,8 @@ class ContextBuilder:
         self.lowerer = Lowerer(self.storage, max_stmts=options.max_function_stmts,
                                cse=options.cse)
         self.n_nls = 0
+        self.lu_caches: dict[tuple[Any, ...], int] = {}  # (matrix, mixed) -> its LU cache
+        self.event_constant: set[str] = set()  # names assigned from event-constant values
         self.callbacks: list[Function] = []  # equation-system callbacks and the tangent
         self.parts: list[Part] = []
         self.jacobian_note = "none"
@@ -134,6 +146,8 @@ class ContextBuilder:
         for b in blocks:
             if isinstance(b, Assign):
                 seq.assign(b.target, b.expr)
+                if self._is_event_constant((b.expr,)):
+                    self.event_constant.add(b.target)
             elif isinstance(b, LinearSystem):
                 self._emit_linear(seq, b)
             elif isinstance(b, NonlinearSystem):
@@ -162,12 +176,37 @@ class ContextBuilder:
         for i, e in enumerate(b.rhs):
             seq.assign(st.w(b_off + i), e)
         solve = "hlc_dense_solve_mixed" if b.mixed else "hlc_dense_solve"
-        seq.raw(f"if ({solve}({n}, w + {a_off}, w + {b_off}) != 0)",
+        call = f"{solve}({n}, w + {a_off}, w + {b_off})"
+        if n > 1 and self._is_event_constant(b.matrix):  # factor once per event, substitute
+            key = (b.matrix, b.mixed)
+            if key not in self.lu_caches:  # shared by the rhs and its Jacobian tangent
+                self.lu_caches[key] = st.alloc(7 + 5 * n * n + 4 * n)  # HLC_LU_CACHE_WORK
+            # a Jacobian tangent: most column groups leave a system's right-hand side 0
+            flags = " | ".join(f for f, on in (("HLC_SOLVE_MIXED", b.mixed),
+                                               ("HLC_SOLVE_ZERO_RHS", seq.name == "tan")) if on)
+            call = (f"hlc_dense_solve_cached({n}, w + {a_off}, w + {b_off}, {flags or '0'}, "
+                    f"w + {self.lu_caches[key]})")
+        seq.raw(f"if ({call} != 0)",
                 "  return hlc_set_error(e->d, 1, \"singular linear system solving for %s at "
                 f"t = %.17g\", {c_string(self._label(b.targets))}, (double)e->t);",
                 uses=("w",))
         for i, t in enumerate(b.targets):
             seq.assign(t, se.Symbol(st.w(b_off + i)))
+
+    def _is_event_constant(self, exprs: Any) -> bool:
+        """True if `exprs` read only parameters, discrete values, relations, pre() and names
+        assigned from those: values that change only at events. (Only a hint for caching:
+        hlc_dense_solve_cached compares the matrix with the one it factored.)"""
+        access = self.storage.access
+        for e in exprs:
+            for s in e.free_symbols:
+                name = s.name
+                if name in self.event_constant:
+                    continue
+                kind = access.get(name, ("", "?"))[1]
+                if kind not in ("p", "dd", None):
+                    return False
+        return True
 
     def _emit_nonlinear(self, seq: Sequence, b: NonlinearSystem) -> None:
         k = self.n_nls
@@ -206,8 +245,10 @@ class ContextBuilder:
                            self._lower(cb), "&e")
 
     # ---------------------------------------------------------------- lowering
-    def _lower(self, seq: Sequence) -> list[Part]:
+    def _lower(self, seq: Sequence, cold: bool = False) -> list[Part]:
         parts = self.lowerer.lower(seq)
+        for q in parts:
+            q.cold = cold
         self.parts.extend(parts)
         return parts
 
@@ -302,7 +343,7 @@ class ContextBuilder:
         self._storage()
         n = len(self.states)
         self.sparse = n >= self.opt.sparse_from_states
-        init_parts = self._lower(self._init_sequence())
+        init_parts = self._lower(self._init_sequence(), cold=True)
         ode_seq = Sequence("ode")
         self._emit(ode_seq, self.plan.ode_blocks)
         ode_parts = self._lower(ode_seq)
@@ -310,7 +351,7 @@ class ContextBuilder:
         self.tables: list[dict[str, Any]] = []
         fields = self._descriptor_fields()
         hybrid = HybridCode(self) if self.hybrid else None
-        start_parts = self._lower(self._start_sequence()) if hybrid else init_parts
+        start_parts = self._lower(self._start_sequence(), cold=True) if hybrid else init_parts
         top = self._model_functions(start_parts, ode_parts, jac)
         if hybrid is not None:
             top += hybrid.functions(init_parts, ode_parts)
@@ -344,8 +385,8 @@ class ContextBuilder:
         }
         return {
             "banner": banner,
-            "files": [{"index": i, "parts": f.parts, "n_stmts": f.n_stmts} for i, f in
-                      enumerate(files)],
+            "files": [{"index": i, "parts": f.parts, "n_stmts": f.n_stmts,
+                       "cold": COLD_MARKER if f.cold else ""} for i, f in enumerate(files)],
             "prototypes": prototypes,
             "static_prototypes": [f.signature + ";" for f in top],
             "tables": self.tables,
@@ -447,10 +488,17 @@ class ContextBuilder:
         return top
 
     def _files(self) -> list[FileContext]:
+        """Parts into files of at most `max_file_stmts` statements.  A model that needs more
+        than one file gets its run-once (cold) parts first, in files of their own."""
+        parts = self.parts
+        split = sum(q.n_stmts for q in parts) > self.opt.max_file_stmts
+        if split:
+            parts = [q for q in parts if q.cold] + [q for q in parts if not q.cold]
         files = [FileContext()]
-        for part in self.parts:
+        for part in parts:
             cur = files[-1]
-            if cur.parts and cur.n_stmts + part.n_stmts > self.opt.max_file_stmts:
+            if cur.parts and (cur.n_stmts + part.n_stmts > self.opt.max_file_stmts
+                              or (split and cur.cold and not part.cold)):
                 cur = FileContext()
                 files.append(cur)
             cur.parts.append(part)

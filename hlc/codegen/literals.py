@@ -19,13 +19,16 @@ from hlc.codegen.errors import CodegenError
 _SAFE_IN_STRING = frozenset(
     c for c in (chr(i) for i in range(0x20, 0x7F)) if c not in '\\"?')
 _ESCAPES = {"\\": "\\\\", '"': '\\"', "?": "\\?"}
+# Any character outside _SAFE_IN_STRING (the same set, as one regex: much faster than a
+# per-character test on the 100k names of a large model).
+_UNSAFE_IN_STRING = re.compile(r'[^\x20\x21\x23-\x3e\x40-\x5b\x5d-\x7e]')
 
 
 def c_string(text: str) -> str:
     """`text` as a C string literal (with the quotes); exact bytes, UTF-8 encoded."""
     if "\0" in text:
         raise CodegenError(f"a name or text contains a NUL character: {text!r}")
-    if all(c in _SAFE_IN_STRING for c in text):
+    if _UNSAFE_IN_STRING.search(text) is None:
         return f'"{text}"'
     out = ['"']
     for byte in text.encode("utf-8"):

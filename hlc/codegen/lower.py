@@ -74,6 +74,7 @@ class Part:
     decls: list[str]
     lines: list[str]
     n_stmts: int
+    cold: bool = False  # runs once per simulation (initialization): compiled at -O0
 
 
 class Storage:

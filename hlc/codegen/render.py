@@ -10,6 +10,7 @@ Rendering is deterministic: the same plan gives byte-identical files.
 from __future__ import annotations
 
 import functools
+import gc
 import tomllib
 from pathlib import Path
 from typing import Any
@@ -54,5 +55,14 @@ def render(context: dict[str, Any], target: str = "exe") -> dict[str, str]:
 
 def generate(plan: SimPlan, options: CodegenOptions | None = None,
              target: str = "exe") -> dict[str, str]:
-    """The C files of `plan` for `target`: {relative path: text}, main file first."""
-    return render(build_context(plan, options), target)
+    """The C files of `plan` for `target`: {relative path: text}, main file first.
+
+    The cyclic garbage collector is paused meanwhile (codegen builds millions of small
+    acyclic objects; measured 20-25 % of its time at N = 1,000 chain segments)."""
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        return render(build_context(plan, options), target)
+    finally:
+        if enabled:
+            gc.enable()

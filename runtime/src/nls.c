@@ -113,6 +113,10 @@ static int solve_deficient(int32_t n, hlc_real *A, hlc_real *b, int32_t k0, hlc_
 }
 
 static int dense_solve(int32_t n, hlc_real *A, hlc_real *b, int deficient_ok) {
+  if (n == 1 && A[0] != 0 && isfinite(A[0])) { /* the general code's result, without its loops */
+    b[0] = b[0] / A[0];
+    return isfinite(b[0]) ? 0 : 1;
+  }
   hlc_real amax = 0, bmax = 0;
   for (size_t q = 0; q < (size_t)n * (size_t)n; q++)
     if (fabs(A[q]) > amax) amax = fabs(A[q]);
@@ -149,6 +153,234 @@ static int dense_solve(int32_t n, hlc_real *A, hlc_real *b, int deficient_ok) {
 int hlc_dense_solve(int32_t n, hlc_real *A, hlc_real *b) { return dense_solve(n, A, b, 0); }
 
 int hlc_dense_solve_mixed(int32_t n, hlc_real *A, hlc_real *b) { return dense_solve(n, A, b, 1); }
+
+/* ------------------------------------------------------------------------------------------ */
+/* factor once, substitute many times (systems whose matrix changes only at events)           */
+/* ------------------------------------------------------------------------------------------ */
+
+/* Cache layout (HLC_LU_CACHE_WORK(n) doubles of d->work, zero-initialised = empty):
+ *   [0] 1 once filled   [1] status   [2] rank   [3] amax   [4] 1 if LU is finite   [5] spare
+ *   doubles: A (the matrix it was factored from), LU (the eliminated matrix with the multipliers
+ *   below the diagonal), piv[n] (the row swapped with k at step k), perm[n] (the column order),
+ *   z[n] (scratch), lval[n*n], uval[n*n];
+ *   then int32: lptr[n+1], lidx[n*n], uptr[n+1], uidx[n*n]: the nonzero multipliers of each
+ *   column of L and the nonzero entries right of the diagonal of each row of U.
+ * status: 0 regular, -1 deficient (basic solution), > 0 the failure code of dense_solve, which
+ * depends on A only. The substitution repeats dense_solve's operations on b in the same order,
+ * skipping only products with a zero factor (dense_solve skips zero multipliers itself; a row of
+ * U whose sum comes out zero is redone in full, so even the sign of a zero is the same): the
+ * result is bit-identical to a fresh hlc_dense_solve(_mixed) of the same A and b (with
+ * HLC_SOLVE_ZERO_RHS a zero b is returned as it is: only the sign of a zero may differ). */
+enum { LU_HEAD = 6 };
+
+typedef struct lu_view {
+  hlc_real *A, *LU, *piv, *perm, *z, *lval, *uval;
+  int32_t *lptr, *lidx, *uptr, *uidx;
+} lu_view;
+
+static inline lu_view lu_layout(int32_t n, hlc_real *c) {
+  size_t nn = (size_t)n * (size_t)n;
+  lu_view v;
+  v.A = c + LU_HEAD;
+  v.LU = v.A + nn;
+  v.piv = v.LU + nn;
+  v.perm = v.piv + n;
+  v.z = v.perm + n;
+  v.lval = v.z + n;
+  v.uval = v.lval + nn;
+  v.lptr = (int32_t *)(void *)(v.uval + nn);
+  v.lidx = v.lptr + n + 1;
+  v.uptr = v.lidx + nn;
+  v.uidx = v.uptr + n + 1;
+  return v;
+}
+
+static void lu_factor(int32_t n, const hlc_real *A0, hlc_real *c, int deficient_ok) {
+  size_t nn = (size_t)n * (size_t)n;
+  lu_view v = lu_layout(n, c);
+  hlc_real *LU = v.LU, *piv = v.piv, *perm = v.perm;
+  memcpy(v.A, A0, sizeof(hlc_real) * nn);
+  memcpy(LU, A0, sizeof(hlc_real) * nn);
+  c[0] = 1.0;
+  c[2] = n;
+  c[4] = 0;
+  for (int32_t j = 0; j < n; j++) {
+    piv[j] = j;
+    perm[j] = j;
+  }
+  hlc_real amax = 0;
+  for (size_t q = 0; q < nn; q++)
+    if (fabs(LU[q]) > amax) amax = fabs(LU[q]);
+  c[3] = amax;
+  if (!isfinite(amax)) {
+    c[1] = 1;
+    return;
+  }
+  hlc_real tol = 1e-13 * amax;
+  int full = 0; /* complete pivoting from here on (the deficient path) */
+  int32_t rank = n;
+  for (int32_t k = 0; k < n; k++) {
+    int32_t pi = k, pj = k;
+    hlc_real best = fabs(LU[(size_t)k * (size_t)n + (size_t)k]);
+    if (!full) {
+      for (int32_t i = k + 1; i < n; i++) {
+        hlc_real a = fabs(LU[(size_t)i * (size_t)n + (size_t)k]);
+        if (a > best) {
+          best = a;
+          pi = i;
+        }
+      }
+      if (!(best > tol)) {
+        if (!deficient_ok) {
+          c[1] = k + 1;
+          return;
+        }
+        full = 1;
+      }
+    }
+    if (full) {
+      best = 0;
+      pi = pj = k;
+      for (int32_t i = k; i < n; i++)
+        for (int32_t j = k; j < n; j++) {
+          hlc_real a = fabs(LU[(size_t)i * (size_t)n + (size_t)j]);
+          if (a > best) {
+            best = a;
+            pi = i;
+            pj = j;
+          }
+        }
+      if (!(best > tol) || !isfinite(best)) {
+        rank = k;
+        break;
+      }
+      if (pj != k) {
+        swap_columns(n, LU, k, pj);
+        hlc_real t = perm[k];
+        perm[k] = perm[pj];
+        perm[pj] = t;
+      }
+    }
+    piv[k] = pi;
+    hlc_real *rk = LU + (size_t)k * (size_t)n;
+    if (pi != k) {
+      hlc_real *rp = LU + (size_t)pi * (size_t)n; /* the multipliers (j < k) stay in place */
+      for (int32_t j = k; j < n; j++) {
+        hlc_real t = rk[j];
+        rk[j] = rp[j];
+        rp[j] = t;
+      }
+    }
+    hlc_real inv = 1.0 / rk[k];
+    for (int32_t i = k + 1; i < n; i++) { /* eliminate(), keeping the multipliers */
+      hlc_real *ri = LU + (size_t)i * (size_t)n;
+      hlc_real f = ri[k] * inv;
+      ri[k] = f;
+      if (f == 0) continue;
+      for (int32_t j = k + 1; j < n; j++) ri[j] -= f * rk[j];
+    }
+  }
+  c[1] = full ? -1 : 0;
+  c[2] = rank;
+  int finite = 1;
+  for (size_t q = 0; q < nn; q++)
+    if (!isfinite(LU[q])) finite = 0;
+  c[4] = finite;
+  /* the nonzeros of L (by column, k < rank) and of U right of the diagonal (by row) */
+  int32_t nl = 0, nu = 0;
+  for (int32_t k = 0; k < n; k++) {
+    v.lptr[k] = nl;
+    v.uptr[k] = nu;
+    if (k >= rank) continue;
+    for (int32_t i = k + 1; i < n; i++) {
+      hlc_real f = LU[(size_t)i * (size_t)n + (size_t)k];
+      if (f == 0) continue;
+      v.lidx[nl] = i;
+      v.lval[nl++] = f;
+    }
+    for (int32_t j = k + 1; j < n; j++) {
+      hlc_real u = LU[(size_t)k * (size_t)n + (size_t)j];
+      if (u == 0) continue;
+      v.uidx[nu] = j;
+      v.uval[nu++] = u;
+    }
+  }
+  v.lptr[n] = nl;
+  v.uptr[n] = nu;
+}
+
+/* y[k] - sum_{j>k} U[k][j] y[j] with every term, as dense_solve computes it */
+static hlc_real u_row_dense(const hlc_real *LU, int32_t n, int32_t k, const hlc_real *y,
+                            hlc_real yk) {
+  const hlc_real *rk = LU + (size_t)k * (size_t)n;
+  hlc_real s = yk;
+  for (int32_t j = k + 1; j < n; j++) s -= rk[j] * y[j];
+  return s;
+}
+
+/* The same over the nonzeros of the row; redone in full if it comes out 0 (the sign of a zero
+ * can depend on the skipped terms) */
+static inline hlc_real u_row(const lu_view *v, int32_t n, int32_t k, const hlc_real *y,
+                             hlc_real yk) {
+  hlc_real s = yk;
+  for (int32_t q = v->uptr[k]; q < v->uptr[k + 1]; q++) s -= v->uval[q] * y[v->uidx[q]];
+  return s == 0 ? u_row_dense(v->LU, n, k, y, yk) : s;
+}
+
+int hlc_dense_solve_cached(int32_t n, const hlc_real *A0, hlc_real *b, int flags, hlc_real *c) {
+  size_t nn = (size_t)n * (size_t)n;
+  if ((flags & HLC_SOLVE_ZERO_RHS) && c[0] == 1.0 && c[1] <= 0 && c[4] == 1.0) {
+    /* b = 0 -> z = 0, whatever the (regular or consistent) matrix: a Jacobian tangent, whose
+     * matrix the rhs evaluation before it has solved with, need not even compare it */
+    int32_t i = 0;
+    while (i < n && b[i] == 0) i++;
+    if (i == n) return 0;
+  }
+  if (c[0] != 1.0 || memcmp(c + LU_HEAD, A0, sizeof(hlc_real) * nn) != 0)
+    lu_factor(n, A0, c, (flags & HLC_SOLVE_MIXED) != 0);
+  int status = (int)c[1];
+  if (status > 0) return status;
+  lu_view v = lu_layout(n, c);
+  int32_t rank = (int32_t)c[2];
+  hlc_real bmax = 0;
+  if (status < 0)
+    for (int32_t i = 0; i < n; i++)
+      if (fabs(b[i]) > bmax) bmax = fabs(b[i]);
+  /* forward: the row swaps and eliminations of dense_solve, in its order */
+  for (int32_t k = 0; k < rank; k++) {
+    int32_t p = (int32_t)v.piv[k];
+    if (p != k) {
+      hlc_real t = b[k];
+      b[k] = b[p];
+      b[p] = t;
+    }
+    hlc_real bk = b[k];
+    for (int32_t q = v.lptr[k]; q < v.lptr[k + 1]; q++) b[v.lidx[q]] -= v.lval[q] * bk;
+  }
+  if (status == 0) {
+    for (int32_t k = n - 1; k >= 0; k--) {
+      b[k] = u_row(&v, n, k, b, b[k]) / v.LU[(size_t)k * (size_t)n + (size_t)k];
+      if (!isfinite(b[k])) return k + 1;
+    }
+    return 0;
+  }
+  /* deficient: consistent -> the basic solution (solve_deficient) */
+  hlc_real btol = 1e-9 * (bmax + c[3]);
+  for (int32_t i = rank; i < n; i++)
+    if (!(fabs(b[i]) <= btol)) return rank + 1;
+  hlc_real *z = v.z;
+  int rc = 0;
+  for (int32_t k = n - 1; k >= 0; k--) {
+    if (k >= rank) {
+      z[k] = 0.0;
+      continue;
+    }
+    z[k] = u_row(&v, n, k, z, b[k]) / v.LU[(size_t)k * (size_t)n + (size_t)k];
+    if (!isfinite(z[k])) rc = k + 1;
+  }
+  for (int32_t j = 0; j < n; j++) b[(int32_t)v.perm[j]] = z[j];
+  return rc;
+}
 
 /* ------------------------------------------------------------------------------------------ */
 /* damped Newton                                                                              */

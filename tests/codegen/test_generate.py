@@ -166,3 +166,20 @@ def test_c_string(text, literal):
 
 def test_c_comment_is_inert():
     assert c_comment("a */ b\n??/ \\") == "a __ b____ _"
+
+
+def test_initialization_gets_files_of_its_own_compiled_at_O0():
+    """Run-once code (hlcg_init_*) in files marked cold when the model needs several files;
+    the build compiles exactly those at -O0.  A one-file model is not split."""
+    from hlc.codegen.build import file_cflags
+    from hlc.codegen.context import COLD_MARKER
+    opt = CodegenOptions(max_function_stmts=60, max_file_stmts=400)
+    files = generate(plans.chain(60), opt)
+    cold = [n for n, t in files.items() if file_cflags(t) == ("-O0",)]
+    assert cold and len(cold) < len(files)
+    for name, text in files.items():
+        kinds = {re.match(r"hlcg_([a-z]+)_", f).group(1) for f in functions(text)}
+        assert (name in cold) == (kinds == {"init"}), (name, kinds)
+        assert (COLD_MARKER in text) == (name in cold)
+    single = generate(plans.chain(3))
+    assert len(single) == 1 and COLD_MARKER not in single["model.c"]

@@ -1,0 +1,81 @@
+/* lu_cache_check.c -- hlc_dense_solve_cached against hlc_dense_solve(_mixed): random small
+ * sparse systems (regular, rank-deficient consistent and inconsistent, singular), several
+ * right-hand sides per matrix, the matrix sometimes unchanged and sometimes changed between
+ * calls. The results must be bit-identical (even the sign of a zero) and the return codes
+ * equal; with HLC_SOLVE_ZERO_RHS after a solve with the same matrix, equal as values.
+ * Prints "ok <cases>" or the first mismatches, exits 1 on any. */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "hlc_rt.h"
+
+enum { NMAX = 9 };
+
+static unsigned long rng = 12345;
+static int rnd(int m) {
+  rng = rng * 6364136223846793005ul + 1442695040888963407ul;
+  return (int)((rng >> 33) % (unsigned long)m);
+}
+
+int main(void) {
+  long cases = 0, bad = 0;
+  for (int trial = 0; trial < 20000; trial++) {
+    int n = 1 + rnd(NMAX), mixed = trial % 2, zero_flag = (trial / 2) % 2;
+    int flags = (mixed ? HLC_SOLVE_MIXED : 0);
+    hlc_real *cache = calloc(HLC_LU_CACHE_WORK(n), sizeof(hlc_real));
+    hlc_real A[NMAX * NMAX], A2[NMAX * NMAX], b[NMAX], b2[NMAX], b3[NMAX];
+    if (!cache) return 2;
+    for (int rep = 0; rep < 3; rep++) {
+      if (rep == 0 || rnd(2)) { /* a new matrix, or the same one again */
+        for (int q = 0; q < n * n; q++) A[q] = rnd(4) == 0 ? 0.0 : (hlc_real)(rnd(5) - 2);
+        if (trial % 3 == 0) { /* two equal rows */
+          int i = rnd(n), j = rnd(n);
+          for (int k = 0; k < n; k++) A[j * n + k] = A[i * n + k];
+        }
+        if (trial % 5 == 0) { /* two equal columns */
+          int i = rnd(n), j = rnd(n);
+          for (int k = 0; k < n; k++) A[k * n + j] = A[k * n + i];
+        }
+        if (trial % 97 == 0) A[rnd(n * n)] = 0.5 * (hlc_real)(rnd(3) - 1) / 0.0; /* inf, nan */
+      }
+      for (int r = 0; r < 3; r++) {
+        for (int i = 0; i < n; i++) b[i] = (hlc_real)(rnd(7) - 3) * (rnd(9) == 0 ? -0.0 : 1.0);
+        if (rnd(2)) /* consistent: b = A (1, 2, ..) */
+          for (int i = 0; i < n; i++) {
+            b[i] = 0;
+            for (int k = 0; k < n; k++) b[i] += A[i * n + k] * (k + 1);
+          }
+        int f = flags;
+        if (zero_flag && rnd(2)) { /* a tangent after the rhs: the same matrix, b = 0 */
+          memcpy(b3, b, sizeof b);
+          hlc_dense_solve_cached(n, A, b3, flags, cache);
+          for (int i = 0; i < n; i++) b[i] = 0.0;
+          f |= HLC_SOLVE_ZERO_RHS;
+        }
+        memcpy(A2, A, sizeof A);
+        memcpy(b2, b, sizeof b);
+        memcpy(b3, b, sizeof b);
+        int r1 = mixed ? hlc_dense_solve_mixed(n, A2, b2) : hlc_dense_solve(n, A2, b2);
+        int r2 = hlc_dense_solve_cached(n, A, b3, f, cache);
+        int differ = 0;
+        for (int i = 0; i < n && r1 == 0; i++)
+          if (f & HLC_SOLVE_ZERO_RHS ? !(b2[i] == b3[i]) : memcmp(&b2[i], &b3[i], sizeof b[i]))
+            differ = 1;
+        cases++;
+        if (r1 != r2 || differ) {
+          if (++bad <= 5)
+            printf("mismatch: trial %d n %d mixed %d flags %d: rc %d vs %d%s\n", trial, n,
+                   mixed, f, r1, r2, differ ? ", different solution" : "");
+        }
+      }
+    }
+    free(cache);
+  }
+  if (bad) {
+    printf("%ld of %ld cases differ\n", bad, cases);
+    return 1;
+  }
+  printf("ok %ld\n", cases);
+  return 0;
+}
