@@ -9,7 +9,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.bootstrap.stamp
 PYTEST_ARGS ?=
-DEMO ?= mkdir -p out && $(VENV)/bin/hlc check examples/msl/First.hlm && $(VENV)/bin/hlc simulate examples/msl/First.hlm -o out/First.csv && $(VENV)/bin/hlc simulate examples/msl/Friction.hlm -o out/Friction.csv
+DEMO ?= $(VENV)/bin/hlc campaign run examples/campaigns/wing_line.toml -o out/wing_line.campaign
 
 .PHONY: all bootstrap test demo sundials bench-sundials clean distclean
 

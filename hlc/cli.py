@@ -93,6 +93,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     explain = sub.add_parser("explain", help="describe a diagnostic code")
     explain.add_argument("code", help="e.g. E101")
+
+    from hlc.campaign import cli as campaign_cli
+    from hlc.kpd import cli as kpd_cli
+    kpd_cli.register(sub, common)
+    campaign_cli.register(sub, common)
     return p
 
 
@@ -142,31 +147,35 @@ def _file_stem(model_name: str) -> str:
 
 
 def _build_exe(args: argparse.Namespace):
-    from hlc.codegen import build_plan
-    art = _plan(args)
-    return art, build_plan(art.plan, keep_c=getattr(args, "keep_c", None))
+    """The model's build (driver.build_model: served by the source cache when nothing it read
+    changed); returns the driver's Built record."""
+    from hlc import driver
+    return driver.build_model(args.file, args.model, args.lib,
+                              keep_c=getattr(args, "keep_c", None))
 
 
 def _build(args: argparse.Namespace) -> tuple[int, list[Diagnostic]]:
     import shutil
-    art, result = _build_exe(args)
-    out = args.output or Path(_file_stem(art.plan.name))
+    built = _build_exe(args)
+    result = built.build
+    out = args.output or Path(_file_stem(built.name))
     tmp = out.with_name(f".{out.name}.tmp{os.getpid()}")
     shutil.copyfile(result.exe, tmp)
     os.chmod(tmp, 0o755)
     os.replace(tmp, out)
     how = "cache hit" if result.cached else f"compiled in {result.seconds:.1f} s"
-    print(f"hlc: {art.plan.name}: {how} -> {out}")
+    print(f"hlc: {built.name}: {how} -> {out}")
     if args.keep_c:
         print(f"hlc: C sources in {args.keep_c}")
-    return EXIT_OK, list(art.warnings)
+    return EXIT_OK, list(built.warnings)
 
 
 def _simulate(args: argparse.Namespace) -> tuple[int, list[Diagnostic]]:
     import subprocess
     from hlc.diagnostics import error
-    art, result = _build_exe(args)
-    out = args.output or Path(f"{_file_stem(art.plan.name)}_res.csv")
+    built = _build_exe(args)
+    result = built.build
+    out = args.output or Path(f"{_file_stem(built.name)}_res.csv")
     cmd = [str(result.exe), "-o", str(out)]
     for flag, value in (("--stop-time", args.stop_time), ("--interval", args.interval),
                         ("--tolerance", args.tolerance)):
@@ -179,7 +188,7 @@ def _simulate(args: argparse.Namespace) -> tuple[int, list[Diagnostic]]:
     if proc.returncode == 0:
         sys.stderr.write(proc.stderr)  # warnings of the run
         print(f"hlc: result: {out.resolve()}")
-        return EXIT_OK, list(art.warnings)
+        return EXIT_OK, list(built.warnings)
     lines = [ln.removeprefix("hlc: error: ") for ln in proc.stderr.strip().splitlines()]
     if proc.returncode == 2:  # bad -p / option values: the executable's message says which
         raise _UsageError("hlc simulate: " + "\n".join(lines))
@@ -212,9 +221,19 @@ def _explain(args: argparse.Namespace) -> tuple[int, list[Diagnostic]]:
     return EXIT_OK, []
 
 
+def _kpd(args: argparse.Namespace) -> tuple[int, list[Diagnostic]]:
+    from hlc.kpd import cli as kpd_cli
+    return kpd_cli.run(args), []
+
+
+def _campaign(args: argparse.Namespace) -> tuple[int, list[Diagnostic]]:
+    from hlc.campaign import cli as campaign_cli
+    return campaign_cli.run(args), []
+
+
 COMMANDS: dict[str, Callable[[argparse.Namespace], tuple[int, list[Diagnostic]]]] = {
     "check": _check, "emit": _emit, "explain": _explain, "build": _build, "simulate": _simulate,
-    "doc": _doc,
+    "doc": _doc, "kpd": _kpd, "campaign": _campaign,
 }
 
 

@@ -52,7 +52,8 @@ python_has_venv() { "$PYTHON" -c 'import venv, ensurepip' >/dev/null 2>&1; }
 #   libsuitesparse-dev KLU sparse direct solver (headers in /usr/include/suitesparse, PIC .a)
 #   dpkg-dev           dpkg-source, to unpack Debian's source package (pulls patch, xz-utils)
 #   ca-certificates    https package mirrors
-need_pkgs=(gcc libc6-dev make cmake libsuitesparse-dev dpkg-dev xz-utils ca-certificates)
+#   chromium           headless browser: the test that opens a campaign's report.html
+need_pkgs=(gcc libc6-dev make cmake libsuitesparse-dev dpkg-dev xz-utils ca-certificates chromium)
 if command -v dpkg-query >/dev/null 2>&1; then
   if ! python_has_venv; then
     pyver=$("$PYTHON" -c 'import sys; print("%d.%d" % sys.version_info[:2])' 2>/dev/null || echo 3)

@@ -289,7 +289,11 @@ typedef struct hlc_result_sink {
 } hlc_result_sink;
 
 /* Open a file sink; the format comes from the extension (.csv or .mat). */
-int hlc_output_open(hlc_result_sink *sink, const char *path, char *err, size_t errlen);
+/* A CSV or MAT result file (by extension); `signals`: comma-separated variable names to write
+ * (NULL: all). hlc_output_check_signals reports the first name that is not a variable. */
+int hlc_output_open(hlc_result_sink *sink, const char *path, const char *signals, char *err,
+                    size_t errlen);
+int hlc_output_check_signals(const hlc_model *m, const char *signals, char *err, size_t errlen);
 
 /* --- log.c ----------------------------------------------------------------------------------- */
 void hlc_log_set_level(int level);
@@ -457,6 +461,22 @@ int hlc_dense_solve(int32_t n, hlc_real *A, hlc_real *b);
  * but consistent one -- two stuck friction elements holding one motion share a torque -- gets
  * the basic solution with its undetermined unknowns (the last columns) 0. */
 int hlc_dense_solve_mixed(int32_t n, hlc_real *A, hlc_real *b);
+
+/* Doubles of work space hlc_dense_solve_cached needs for an n x n system. */
+#define HLC_LU_CACHE_WORK(n) (7 + 5 * (size_t)(n) * (size_t)(n) + 4 * (size_t)(n))
+
+/* hlc_dense_solve (flags 0) or hlc_dense_solve_mixed (flags HLC_SOLVE_MIXED) for a matrix that
+ * rarely changes (it depends on parameters and discrete values only): A is not modified; its LU
+ * factorization is kept in `cache` (HLC_LU_CACHE_WORK(n) doubles of d->work, zero-initialised)
+ * and reused, with only forward and back substitution, while A is bit-identical to the matrix
+ * it was computed from. The result and the return code are bit-identical to the uncached solve.
+ * With HLC_SOLVE_ZERO_RHS, b = 0 returns at once (the solution 0; only the sign of a zero may
+ * differ) if the cached matrix is regular (or consistent), without comparing A: for Jacobian
+ * tangents (most of which do not reach a given system), whose matrix the rhs evaluation just
+ * before has solved with. */
+enum { HLC_SOLVE_MIXED = 1, HLC_SOLVE_ZERO_RHS = 2 };
+int hlc_dense_solve_cached(int32_t n, const hlc_real *A, hlc_real *b, int flags,
+                           hlc_real *cache);
 
 /* Callback of an equation system: out = F(z) (residuals) or out = dF/dz (row-major n x n) at
  * the iterate z, evaluated with the context e. Returns 0, or the model's error code. */

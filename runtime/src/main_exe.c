@@ -14,7 +14,9 @@ static void usage(FILE *f, const hlc_model *m, const char *prog) {
           "usage: %s [options]\n"
           "Simulate %s (compiled by %s; SUNDIALS %s).\n\n"
           "options:\n"
-          "  -o FILE               result file, .csv or .mat (default: %s_res.csv)\n"
+          "  -o FILE               result file, .csv or .mat (default: %s_res.csv); repeat the\n"
+          "                        option to write several files of one run\n"
+          "  --signals A,B,...     write only these variables (after time); default: all\n"
           "  --start-time T        default %g\n"
           "  --stop-time T         default %g\n"
           "  --interval DT         output interval, default %g\n"
@@ -42,6 +44,41 @@ static int usage_error(const char *prog, const char *fmt, const char *a, const c
   fprintf(stderr, fmt, a, b);
   fprintf(stderr, "\n(run '%s --help' for the options)\n", prog);
   return HLC_ERR_USAGE;
+}
+
+/* Several result files of one run: every call goes to each sink in turn. */
+enum { MAX_OUTPUTS = 8 };
+typedef struct tee {
+  hlc_result_sink sinks[MAX_OUTPUTS];
+  int n;
+} tee;
+
+static int tee_begin(void *vc, const hlc_data *d, const hlc_experiment *run) {
+  tee *t = vc;
+  for (int k = 0; k < t->n; k++) {
+    int rc = t->sinks[k].begin(t->sinks[k].ctx, d, run);
+    if (rc != HLC_OK) return rc;
+  }
+  return HLC_OK;
+}
+
+static int tee_row(void *vc, const hlc_data *d) {
+  tee *t = vc;
+  for (int k = 0; k < t->n; k++) {
+    int rc = t->sinks[k].row(t->sinks[k].ctx, d);
+    if (rc != HLC_OK) return rc;
+  }
+  return HLC_OK;
+}
+
+static int tee_end(void *vc, const hlc_data *d, int status) {
+  tee *t = vc;
+  int rc = HLC_OK;
+  for (int k = 0; k < t->n; k++) {
+    int r = t->sinks[k].end(t->sinks[k].ctx, d, status);
+    if (rc == HLC_OK) rc = r;
+  }
+  return rc;
 }
 
 static int parse_real(const char *s, double *out) {
@@ -101,7 +138,9 @@ int main(int argc, char **argv) {
   }
   hlc_sim_options opt;
   hlc_sim_options_default(m, &opt);
-  const char *out = NULL;
+  const char *outs[MAX_OUTPUTS];
+  int n_outs = 0;
+  const char *signals = NULL;
   int verbose = 0, quiet = 0, list = 0, dry = 0, rc = HLC_OK;
 
   for (int i = 1; i < argc; i++) {
@@ -122,7 +161,16 @@ int main(int argc, char **argv) {
                                : optval(argc, argv, &i, "--output", &bad);
       if (!v) { rc = usage_error(prog, "option %s needs a file name%s", a, ""); break; }
       if (!*v) { rc = usage_error(prog, "option %s: empty file name%s", a, ""); break; }
-      out = v;
+      if (n_outs == MAX_OUTPUTS) { rc = usage_error(prog, "at most 8 result files (option %s)%s", a, ""); break; }
+      outs[n_outs++] = v;
+    } else if ((v = optval(argc, argv, &i, "--signals", &bad)) || bad) {
+      if (bad || !*v) { rc = usage_error(prog, "option --signals needs a comma-separated list of variables%s%s", "", ""); break; }
+      if (hlc_output_check_signals(m, v, err, sizeof err) != HLC_OK) {
+        fprintf(stderr, "hlc: error: %s\n", err);
+        rc = HLC_ERR_USAGE;
+        break;
+      }
+      signals = v;
     } else if ((v = optval(argc, argv, &i, "--start-time", &bad)) || bad) {
       if (bad || parse_real(v, &x)) { rc = usage_error(prog, "--start-time expects a number, got '%s'%s", v ? v : "", ""); break; }
       opt.run.start_time = x;
@@ -215,18 +263,24 @@ int main(int argc, char **argv) {
   }
 
   char defname[1024];
-  if (!out) {
+  if (!n_outs) {
     const char *base = strrchr(m->name, '.');
     snprintf(defname, sizeof defname, "%s_res.csv", base ? base + 1 : m->name);
-    out = defname;
+    outs[n_outs++] = defname;
   }
-  hlc_result_sink sink;
-  rc = hlc_output_open(&sink, out, err, sizeof err);
-  if (rc != HLC_OK) {
-    fprintf(stderr, "hlc: error: %s\n", err);
-    hlc_data_free(d);
-    return rc;
+  const char *out = outs[0];
+  tee files = {.n = 0};
+  for (int k = 0; k < n_outs; k++) {
+    rc = hlc_output_open(&files.sinks[k], outs[k], signals, err, sizeof err);
+    if (rc != HLC_OK) {
+      fprintf(stderr, "hlc: error: %s\n", err);
+      for (int j = 0; j < files.n; j++) files.sinks[j].end(files.sinks[j].ctx, d, rc);
+      hlc_data_free(d);
+      return rc;
+    }
+    files.n++;
   }
+  hlc_result_sink sink = {.ctx = &files, .begin = tee_begin, .row = tee_row, .end = tee_end};
   hlc_sim_stats st;
   rc = hlc_simulate(d, &opt, &sink, &st);
   if (rc != HLC_OK) {

@@ -21,6 +21,8 @@
  *                including when the simulation fails midway.
  * Aliases of written signals are stored as dataInfo references to the same row (sign for
  * negation), aliases of unwritten variables as rows of their own.
+ * A signal list (the executable's --signals) restricts both formats to the named variables
+ * (time always comes first; MAT files keep every parameter).
  */
 #define _POSIX_C_SOURCE 200809L
 #include <errno.h>
@@ -50,7 +52,61 @@ typedef struct sink_ctx {
   long data2_hdr;   /* file offset of data_2's header */
   int32_t n1, n2;   /* rows of data_1 and data_2 */
   double *rowbuf;
+  char *signals; /* comma-separated names to write (NULL: every variable) */
 } sink_ctx;
+
+/* Is `name` one of the comma-separated `list`? */
+static int listed(const char *list, const char *name) {
+  size_t n = strlen(name);
+  for (const char *p = list; *p;) {
+    const char *e = strchr(p, ',');
+    size_t len = e ? (size_t)(e - p) : strlen(p);
+    if (len == n && strncmp(p, name, n) == 0) return 1;
+    if (!e) break;
+    p = e + 1;
+  }
+  return 0;
+}
+
+/* The output references of m, restricted to `signals` when given; *n gets their number. */
+static hlc_output_ref *selected_refs(const hlc_model *m, const char *signals, int *n) {
+  int all = hlc_output_refs(m, NULL);
+  hlc_output_ref *refs = malloc((size_t)(all > 0 ? all : 1) * sizeof *refs);
+  if (!refs) return NULL;
+  hlc_output_refs(m, refs);
+  int k = 0;
+  for (int j = 0; j < all; j++)
+    if (!signals || listed(signals, refs[j].info->name)) refs[k++] = refs[j];
+  *n = k;
+  return refs;
+}
+
+int hlc_output_check_signals(const hlc_model *m, const char *signals, char *err, size_t errlen) {
+  int all = hlc_output_refs(m, NULL);
+  hlc_output_ref *refs = malloc((size_t)(all > 0 ? all : 1) * sizeof *refs);
+  if (!refs) {
+    snprintf(err, errlen, "out of memory");
+    return HLC_ERR_IO;
+  }
+  hlc_output_refs(m, refs);
+  int rc = HLC_OK;
+  for (const char *p = signals; *p && rc == HLC_OK;) {
+    const char *e = strchr(p, ',');
+    size_t len = e ? (size_t)(e - p) : strlen(p);
+    int found = len == 4 && strncmp(p, "time", 4) == 0;
+    for (int j = 0; j < all && !found; j++)
+      found = strlen(refs[j].info->name) == len && strncmp(refs[j].info->name, p, len) == 0;
+    if (!found) {
+      snprintf(err, errlen, "--signals: '%.*s' is not a variable of the model (see --list)",
+               (int)(len < 200 ? len : 200), p);
+      rc = HLC_ERR_USAGE;
+    }
+    if (!e) break;
+    p = e + 1;
+  }
+  free(refs);
+  return rc;
+}
 
 static int io_error(sink_ctx *c, const char *what) {
   hlc_log(NULL, HLC_LOG_ERROR, "cannot write result file '%s' (%s): %s", c->path, what,
@@ -78,14 +134,13 @@ static void csv_name(FILE *f, const char *s) {
 static int csv_begin(void *vc, const hlc_data *d, const hlc_experiment *run) {
   sink_ctx *c = vc;
   (void)run;
-  int n = hlc_output_refs(d->model, NULL);
-  hlc_output_ref *refs = malloc((size_t)(n > 0 ? n : 1) * sizeof *refs);
+  int n = 0;
+  hlc_output_ref *refs = selected_refs(d->model, c->signals, &n);
   c->cols = malloc((size_t)(n > 0 ? n : 1) * sizeof *c->cols);
   if (!refs || !c->cols) {
     free(refs);
     return io_error(c, "out of memory");
   }
-  hlc_output_refs(d->model, refs);
   fputs("time", c->f);
   for (int k = 0; k < n; k++) {
     fputc(',', c->f);
@@ -167,8 +222,8 @@ static int mat_begin(void *vc, const hlc_data *d, const hlc_experiment *run) {
   const hlc_model *m = d->model;
   FILE *f = c->f;
   int rc = HLC_ERR_IO;
-  int n = hlc_output_refs(m, NULL);
-  hlc_output_ref *refs = malloc((size_t)(n > 0 ? n : 1) * sizeof *refs);
+  int n = 0;
+  hlc_output_ref *refs = selected_refs(m, c->signals, &n);
   int32_t nsig = 1 + n + m->n_params;
   char **names = calloc((size_t)nsig, sizeof *names);
   char **descs = calloc((size_t)nsig, sizeof *descs);
@@ -182,7 +237,6 @@ static int mat_begin(void *vc, const hlc_data *d, const hlc_experiment *run) {
   if (!refs || !names || !descs || !info || !row_state || !row_der || !row_real || !row_disc ||
       !c->cols)
     goto out;
-  hlc_output_refs(m, refs);
 
   int32_t s = 0, n2 = 1;
   names[s] = strdup("time");
@@ -332,11 +386,13 @@ static int sink_end(void *vc, const hlc_data *d, int status) {
   free(c->cols);
   free(c->rowbuf);
   free(c->path);
+  free(c->signals);
   free(c);
   return rc;
 }
 
-int hlc_output_open(hlc_result_sink *sink, const char *path, char *err, size_t errlen) {
+int hlc_output_open(hlc_result_sink *sink, const char *path, const char *signals, char *err,
+                    size_t errlen) {
   const char *dot = strrchr(path, '.');
   int format = 0;
   if (dot && strcasecmp(dot, ".csv") == 0) format = FMT_CSV;
@@ -353,11 +409,13 @@ int hlc_output_open(hlc_result_sink *sink, const char *path, char *err, size_t e
   }
   c->format = format;
   c->path = strdup(path);
+  c->signals = signals ? strdup(signals) : NULL;
   c->f = fopen(path, format == FMT_MAT ? "wb+" : "w");
-  if (!c->f || !c->path) {
+  if (!c->f || !c->path || (signals && !c->signals)) {
     snprintf(err, errlen, "cannot open result file '%s': %s", path, strerror(errno));
     if (c->f) fclose(c->f);
     free(c->path);
+    free(c->signals);
     free(c);
     return HLC_ERR_IO;
   }

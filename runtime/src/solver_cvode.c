@@ -664,6 +664,10 @@ int hlc_simulate(hlc_data *d, const hlc_sim_options *opt, hlc_result_sink *sink,
             }
         }
         d->sampling = time_event;
+        /* a silent event (below) does not count: clusters of crossings 1e-11 s apart in
+         * sliding elements are not chattering when none of them changes anything */
+        int burst_before = burst;
+        hlc_real last_before = last_event;
         burst = t - last_event <= 1e-10 * fmax(1.0, fabs(t)) ? burst + 1 : 0;
         last_event = t;
         if (burst >= 100) {
@@ -681,6 +685,8 @@ int hlc_simulate(hlc_data *d, const hlc_sim_options *opt, hlc_result_sink *sink,
         if (outputs_at(s, t) != 0) goto ev_fail;
         if (!time_event && silent(s)) { /* nothing the solver sees changed: carry on */
           st->silent_events++;
+          burst = burst_before;
+          last_event = last_before;
           continue;
         }
         if ((rc = emit_left(s, sink, st)) != HLC_OK) goto ev_fail;

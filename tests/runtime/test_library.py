@@ -18,7 +18,8 @@ int hlc_model_validate(const void *m, char *err, size_t errlen);
 void *hlc_data_new(const void *m);
 void hlc_data_free(void *d);
 int hlc_set_param(void *d, const char *name, double value, char *err, size_t errlen);
-int hlc_output_open(hlc_result_sink *sink, const char *path, char *err, size_t errlen);
+int hlc_output_open(hlc_result_sink *sink, const char *path, const char *signals, char *err,
+                    size_t errlen);
 int hlc_simulate(void *d, const void *opt, hlc_result_sink *sink, void *stats);
 const char *hlc_sundials_version(void);
 """
@@ -41,7 +42,7 @@ def test_simulate_in_process(builder, tmp_path):
         assert b"no parameter 'bogus'" in ffi.string(err)
         sink = ffi.new("hlc_result_sink *")
         path = tmp_path / f"r{omega}.csv"
-        assert lib.hlc_output_open(sink, str(path).encode(), err, 2048) == 0
+        assert lib.hlc_output_open(sink, str(path).encode(), ffi.NULL, err, 2048) == 0
         stats = ffi.new("char[]", 4096)
         assert lib.hlc_simulate(d, ffi.NULL, sink, stats) == 0
         lib.hlc_data_free(d)
