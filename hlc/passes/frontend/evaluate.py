@@ -297,11 +297,33 @@ def _size(vals: list[Any], e: Call) -> Any:
 
 
 def _concat_rows(rows: list[tuple[Any, ...]], e: Matrix) -> tuple[Any, ...]:
-    """``[a, b; c, d]``: each row is a horizontal concatenation of scalars or column blocks."""
-    width = {len(r) for r in rows}
+    """``[a, b; c, d]``: each row is a horizontal concatenation of blocks, the rows are stacked.
+
+    A scalar is a 1 x 1 block, a vector an n x 1 column, a matrix itself (Modelica's
+    concatenation rules), so ``[v1, v2]`` of two n-vectors is n x 2."""
+    stacked: list[tuple[Any, ...]] = []
+    for row in rows:
+        blocks = [_block(x, e) for x in row]
+        heights = {len(b) for b in blocks}
+        if len(heights) > 1:
+            raise error("E306", "matrix row: the blocks have different numbers of rows "
+                        f"({', '.join(str(len(b)) for b in blocks)})", e.span)
+        stacked.extend(tuple(v for b in blocks for v in b[i]) for i in range(heights.pop()))
+    width = {len(r) for r in stacked}
     if len(width) > 1:
         raise error("E306", "matrix rows have different lengths", e.span)
-    return tuple(rows)
+    return tuple(stacked)
+
+
+def _block(x: Any, e: Matrix) -> tuple[tuple[Any, ...], ...]:
+    """A concatenation operand as a tuple of rows."""
+    if not isinstance(x, tuple):
+        return ((x,),)
+    if all(not isinstance(v, tuple) for v in x):
+        return tuple((v,) for v in x)  # a vector is a column
+    if all(isinstance(v, tuple) and all(not isinstance(w, tuple) for w in v) for v in x):
+        return x
+    raise error("E306", "matrix concatenation of arrays with more than 2 dimensions", e.span)
 
 
 def _select(value: Any, select: tuple[int | tuple[int, ...], ...]) -> Any:

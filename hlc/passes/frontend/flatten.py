@@ -201,8 +201,7 @@ class Flattener:
         if isinstance(e, Array):
             return _rectangular(Array(tuple(self.expr(x, scope) for x in e.items), e.span))
         if isinstance(e, Matrix):
-            return _rectangular(Array(tuple(Array(tuple(self.expr(x, scope) for x in row),
-                                                  e.span) for row in e.rows), e.span))
+            return _concatenate([[self.expr(x, scope) for x in row] for row in e.rows], e.span)
         if isinstance(e, (Range, Comprehension)):
             if isinstance(e, Range):
                 return literal(self.evaluate(e, scope), e.span)
@@ -451,6 +450,32 @@ def _product(a: Array, b: Array, span: Span) -> Expr:
         return Array(tuple(dot(a.items, c) for c in cols(b)), span)
     return Array(tuple(Array(tuple(dot(r.items, c) for c in cols(b)), span)  # type: ignore
                        for r in a.items), span)
+
+
+def _concatenate(rows: list[list[Expr]], span) -> Array:
+    """``[a, b; c, d]`` by Modelica's rules: a scalar is a 1 x 1 block, a vector an n x 1
+    column, a matrix itself; the blocks of a row are joined side by side, the rows stacked."""
+    out: list[Array] = []
+    for row in rows:
+        blocks = []
+        for x in row:
+            shape = _shape(x)
+            if len(shape) > 2:
+                raise error("E306", "matrix concatenation of arrays with more than 2 "
+                            "dimensions", span)
+            if not shape:
+                blocks.append([[x]])
+            elif len(shape) == 1:
+                blocks.append([[v] for v in x.items])
+            else:
+                blocks.append([list(r.items) for r in x.items])
+        heights = {len(b) for b in blocks}
+        if len(heights) > 1:
+            raise error("E306", "matrix row: the blocks have different numbers of rows "
+                        f"({', '.join(str(len(b)) for b in blocks)})", span)
+        for i in range(heights.pop()):
+            out.append(Array(tuple(v for b in blocks for v in b[i]), span))
+    return _rectangular(Array(tuple(out), span))
 
 
 def _rectangular(a: Array) -> Array:

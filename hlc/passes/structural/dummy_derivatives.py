@@ -39,7 +39,7 @@ from hlc.passes.structural.pivoting import choose_by_pivoting
 
 
 Pivot = Callable[[int, int], float]  # (equation, column) -> |dG_e/dz_c| at the start point
-MAX_NUMERIC_LEVEL = 60  # levels with more equations are chosen structurally only
+MAX_NUMERIC_LEVEL = 4000  # components of a level with more equations are chosen structurally
 
 
 def select_states(r: IndexReduction, pivot: Pivot | None = None) -> StateSelection:
@@ -67,11 +67,7 @@ def select_states(r: IndexReduction, pivot: Pivot | None = None) -> StateSelecti
         # Step 2: the best columns that make the level's equations matchable.
         ranked = sorted(candidates, key=lambda c: (_rank(c, g, var_antider, order), c))
         ranks = [_rank(c, g, var_antider, order) for c in ranked]
-        chosen = None
-        if pivot is not None and len(eqs) <= MAX_NUMERIC_LEVEL:
-            chosen = choose_by_pivoting(eqs, ranked, ranks, pivot)
-        if chosen is None:
-            chosen = _choose(eqs, ranked, g, ranks)
+        chosen = _choose_level(eqs, ranked, ranks, g, pivot)
         dummies.extend(chosen)
         # Step 3: one order down.
         eqs = [eq_antider[e] for e in eqs if eq_antider[eq_antider[e]] != NO_DIFF]
@@ -89,6 +85,60 @@ def select_states(r: IndexReduction, pivot: Pivot | None = None) -> StateSelecti
         unmet_always=tuple(v for v in range(g.n_vars) if g.state_priority[v] == ALWAYS
                            and not g.known[v] and not is_state[v]),
         unmet_never=tuple(v for v in states if g.state_priority[v] == NEVER))
+
+
+def _choose_level(eqs: Sequence[int], ranked: Sequence[int], ranks: Sequence[tuple[int, int]],
+                  g: StructuralProblem, pivot: Pivot | None) -> list[int]:
+    """The dummy derivatives of one level, chosen per connected component of its equations.
+
+    Components (equations sharing candidate columns) are independent, so choosing them one by
+    one gives the choice of the whole level at a fraction of the cost; numerical pivoting only
+    evaluates structurally nonzero entries, against the largest entry of the whole level."""
+    candidates = set(ranked)
+    parent = list(range(len(eqs)))
+
+    def find(i: int) -> int:
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+    owner: dict[int, int] = {}
+    for j, e in enumerate(eqs):
+        for v in g.eq_neighbors[e]:
+            if v in candidates:
+                if v in owner:
+                    parent[find(j)] = find(owner[v])
+                else:
+                    owner[v] = j
+    groups: dict[int, list[int]] = {}
+    for j in range(len(eqs)):
+        groups.setdefault(find(j), []).append(j)
+    position = {c: k for k, c in enumerate(ranked)}
+    parts = []
+    for members in groups.values():
+        part_eqs = [eqs[j] for j in members]
+        cols = sorted({v for e in part_eqs for v in g.eq_neighbors[e] if v in candidates},
+                      key=position.__getitem__)
+        parts.append((part_eqs, cols, [ranks[position[c]] for c in cols]))
+    entry = None
+    scale = 0.0
+    if pivot is not None:
+        nbrs = {e: frozenset(g.eq_neighbors[e]) for e in eqs}
+
+        def entry(e: int, c: int) -> float:
+            return pivot(e, c) if c in nbrs[e] else 0.0
+        for part_eqs, cols, _ in parts:
+            if len(part_eqs) <= MAX_NUMERIC_LEVEL:
+                scale = max([scale] + [entry(e, c) for e in part_eqs for c in cols])
+    chosen: list[int] = []
+    for part_eqs, cols, part_ranks in parts:
+        picked = None
+        if entry is not None and scale > 0.0 and len(part_eqs) <= MAX_NUMERIC_LEVEL:
+            picked = choose_by_pivoting(part_eqs, cols, part_ranks, entry, scale)
+        if picked is None:
+            picked = _choose(part_eqs, cols, g, part_ranks)
+        chosen.extend(picked)
+    return sorted(chosen)
 
 
 def _rank(c: int, g: StructuralProblem, var_antider: Sequence[int],

@@ -12,46 +12,47 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 
+import numpy as np
+
 EPS = 1e-10  # relative: an entry below EPS * (largest entry) counts as zero
 
 
 def choose_by_pivoting(eqs: Sequence[int], ranked: Sequence[int],
                        ranks: Sequence[tuple[int, int]],
-                       entry: Callable[[int, int], float]) -> list[int] | None:
+                       entry: Callable[[int, int], float],
+                       scale: float | None = None) -> list[int] | None:
     """Columns of `ranked` (best class first) covering every equation of `eqs`, ascending; None
     when the start point is numerically singular for every choice (the caller falls back to
-    the structural choice)."""
-    rows = [[entry(e, c) for c in ranked] for e in eqs]
-    scale = max((abs(x) for row in rows for x in row), default=0.0)
+    the structural choice).  `scale` is the largest entry of the whole level when `eqs` is one
+    of its connected components (the zero threshold is relative to it)."""
+    rows = np.array([[entry(e, c) for c in ranked] for e in eqs], dtype=float).reshape(
+        len(eqs), len(ranked))
+    if scale is None:
+        scale = float(np.abs(rows).max()) if rows.size else 0.0
     if scale == 0.0:
         return None
     tol = EPS * scale
-    live = list(range(len(eqs)))
+    live = np.ones(len(eqs), dtype=bool)
     chosen: list[int] = []
     k = 0
-    while live and k < len(ranked):
-        rank = ranks[k]
-        cls = []
-        while k < len(ranked) and ranks[k] == rank:
-            cls.append(k)
+    while live.any() and k < len(ranked):
+        first = k
+        while k < len(ranked) and ranks[k] == ranks[first]:
             k += 1
-        while live:
-            best, br, bc = tol, -1, -1
-            for r in live:
-                row = rows[r]
-                for c in cls:
-                    if abs(row[c]) > best:
-                        best, br, bc = abs(row[c]), r, c
-            if br < 0:
+        free = np.zeros(len(ranked), dtype=bool)
+        free[first:k] = True
+        while live.any():
+            block = np.where(live[:, None] & free[None, :], np.abs(rows), 0.0)
+            flat = int(np.argmax(block))  # first maximum: ties go to the earlier row, column
+            br, bc = divmod(flat, len(ranked))
+            if block[br, bc] <= tol:
                 break
             chosen.append(bc)
-            cls.remove(bc)
-            live.remove(br)
+            free[bc] = False
+            live[br] = False
             prow = rows[br]
-            for r in live:  # eliminate the pivot column from the other rows
-                f = rows[r][bc] / prow[bc]
-                if f:
-                    rows[r] = [x - f * y for x, y in zip(rows[r], prow)]
-    if live:
+            factors = np.where(live, rows[:, bc] / prow[bc], 0.0)
+            rows -= factors[:, None] * prow[None, :]  # eliminate the pivot column
+    if live.any():
         return None
     return sorted(ranked[c] for c in chosen)
