@@ -131,7 +131,9 @@ def _pivots(reduction: IndexReduction, m: _Model) -> Callable[[int, int], float]
             if not values:
                 values.update(_start_point(m))  # only when a level is actually pivoted
             try:
-                w = abs(float(diff(m.exprs[e], m.symbols[c]).xreplace(values)))
+                d = diff(m.exprs[e], m.symbols[c])
+                # own symbols only: xreplace converts the whole dict on every call
+                w = abs(float(d.xreplace({s: values[s] for s in d.free_symbols if s in values})))
             except (TypeError, RuntimeError, ValueError, ZeroDivisionError):
                 w = 0.0
             cache[key] = w if w == w and w != float("inf") else 0.0
@@ -145,19 +147,21 @@ def _start_point(m: _Model) -> dict[Any, Any]:
     for p in m.dae.parameters:
         if not p.value.free_symbols:
             values[se.Symbol(p.name)] = p.value
+    def value(e: Any) -> Any:  # own symbols only: xreplace converts the whole dict per call
+        return e.xreplace({s: values[s] for s in e.free_symbols if s in values})
     for block in _parameter_blocks(m.dae):  # dependent parameters, in dependency order
         assert isinstance(block, P.Assign)
-        values[se.Symbol(block.target)] = block.expr.xreplace(values)
+        values[se.Symbol(block.target)] = value(block.expr)
     values[se.Symbol("initial()")] = se.Integer(1)
     values[se.Symbol("terminal()")] = se.Integer(0)
     for r in m.dae.relations:
         values[se.Symbol(r.name)] = se.Integer(0)
     for d in m.dae.discrete:
-        start = d.start.xreplace(values)
+        start = value(d.start)
         values[se.Symbol(d.name)] = values[se.Symbol(f"pre({d.name})")] = start
     for sym in m.symbols:
         start = m.starts.get(sym.name)
-        values[sym] = start.xreplace(values) if start is not None else se.Integer(0)
+        values[sym] = value(start) if start is not None else se.Integer(0)
     return values
 
 

@@ -129,12 +129,14 @@ def _choose_level(eqs: Sequence[int], ranked: Sequence[int], ranks: Sequence[tup
             return pivot(e, c) if c in nbrs[e] else 0.0
         for part_eqs, cols, _ in parts:
             if len(part_eqs) <= MAX_NUMERIC_LEVEL:
-                scale = max([scale] + [entry(e, c) for e in part_eqs for c in cols])
+                scale = max([scale] + [entry(e, c) for e in part_eqs for c in nbrs[e]
+                                       if c in candidates])
     chosen: list[int] = []
     for part_eqs, cols, part_ranks in parts:
         picked = None
         if entry is not None and scale > 0.0 and len(part_eqs) <= MAX_NUMERIC_LEVEL:
-            picked = choose_by_pivoting(part_eqs, cols, part_ranks, entry, scale)
+            picked = choose_by_pivoting(part_eqs, cols, part_ranks, entry, scale,
+                                        nonzeros=nbrs.__getitem__)
         if picked is None:
             picked = _choose(part_eqs, cols, g, part_ranks)
         chosen.extend(picked)

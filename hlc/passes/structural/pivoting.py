@@ -10,7 +10,7 @@ equation and column.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 
 import numpy as np
 
@@ -20,13 +20,24 @@ EPS = 1e-10  # relative: an entry below EPS * (largest entry) counts as zero
 def choose_by_pivoting(eqs: Sequence[int], ranked: Sequence[int],
                        ranks: Sequence[tuple[int, int]],
                        entry: Callable[[int, int], float],
-                       scale: float | None = None) -> list[int] | None:
+                       scale: float | None = None,
+                       nonzeros: Callable[[int], Iterable[int]] | None = None
+                       ) -> list[int] | None:
     """Columns of `ranked` (best class first) covering every equation of `eqs`, ascending; None
     when the start point is numerically singular for every choice (the caller falls back to
     the structural choice).  `scale` is the largest entry of the whole level when `eqs` is one
-    of its connected components (the zero threshold is relative to it)."""
-    rows = np.array([[entry(e, c) for c in ranked] for e in eqs], dtype=float).reshape(
-        len(eqs), len(ranked))
+    of its connected components (the zero threshold is relative to it); `nonzeros(e)`, when
+    given, lists the only columns of equation e whose entries can be nonzero."""
+    if nonzeros is None:
+        rows = np.array([[entry(e, c) for c in ranked] for e in eqs], dtype=float).reshape(
+            len(eqs), len(ranked))
+    else:
+        rows = np.zeros((len(eqs), len(ranked)))
+        position = {c: k for k, c in enumerate(ranked)}
+        for j, e in enumerate(eqs):
+            for c in nonzeros(e):
+                if c in position:
+                    rows[j, position[c]] = entry(e, c)
     if scale is None:
         scale = float(np.abs(rows).max()) if rows.size else 0.0
     if scale == 0.0:
