@@ -102,3 +102,28 @@ def test_disconnection_and_jam(campaign: Path):
     t = data[:, 0]
     tau = column(names, data, "s05.shaft.tau")
     assert np.mean(np.abs(tau[(t > 0.9) & (t < 1.2)])) > 3  # S05 drove DS2 before the break
+
+
+def test_extension_to_config_1f(tmp_path):
+    """A whole extension 0 -> 8 deg (config 1+F) at +20 degC nominal: nominal speed, slow-down
+    at 1 deg before the target, a stop on the FPPU within 0.02 deg; the torque at nominal
+    speed follows the budget as the air load grows with the flap angle."""
+    import hlc
+    model = hlc.compile(ROOT / "examples" / "wing_line.hlm", cache_root=tmp_path)
+    r = model.simulate(stop_time=9, interval=0.01, params={"command.delta_target": 8},
+                       outputs=["drive.tau", "delta_flap", "pcu.w", "command.moving",
+                                "command.delta"])
+    t, w, moving = r["time"], r["pcu.w"], r["command.moving"]
+    stop = t[np.argmax((moving == 0) & (t > 1))]
+    assert 7.0 < stop < 8.5  # 8 deg at 1.22 deg/s (highlift.md §3.1: 7.6 s from 0 with 2 motors)
+    assert abs(r["command.delta"][-1] - 8) <= 0.02 + 1e-9
+    assert np.all(np.abs(w[t > stop + 0.5]) < 0.05)
+    slow = (r["command.delta"] > 7.1) & (moving == 1) & (np.abs(w - 22.44) < 0.5)
+    assert slow.sum() > 20  # the 50 % speed segment
+    p = dict(model.parameters)
+    for lo, hi in ((2.0, 3.0), (5.0, 6.0)):
+        seg = (t >= lo) & (t <= hi)
+        assert np.all(np.abs(w[seg] - 44.88) < 0.5)
+        delta = float(np.mean(r["delta_flap"][seg]))
+        expected = budget(p, delta)
+        assert float(np.mean(r["drive.tau"][seg])) == pytest.approx(expected, rel=0.05), (lo, delta)
