@@ -167,6 +167,8 @@ def _air_load(put, air: str, spec: dict[str, Any], model: ModelInfo, ctx: str,
     if len(table) != rows:
         raise CampaignError(f"{ctx}: the table has {len(table)} rows, {air}.table has "
                             f"{rows} (array sizes are fixed when the model is built)")
+    if "over" in spec:
+        put(f"{air}.useAngle", 1.0 if spec["over"] == "angle" else 0.0, src, ctx)
     for r, (x, y) in enumerate(table, start=1):
         put(f"{air}.table[{r},1]", x, src, ctx)
         put(f"{air}.table[{r},2]", y, src, ctx)

@@ -313,9 +313,12 @@ class _Reader:
         if len(kinds) != 1:
             raise self.fail(where, "give exactly one of factor (T/T_ref on the model's table), "
                             "constant (N.m) or table ([[x, N.m], ...])")
-        extra = set(spec) - {"factor", "constant", "table"}
+        extra = set(spec) - {"factor", "constant", "table", "over"}
         if extra:
             raise self.fail(f"{where}.{sorted(extra)[0]}", "unknown key")
+        if "over" in spec and (kinds[0] != "table" or spec["over"] not in ("angle", "time")):
+            raise self.fail(f"{where}.over", "`over` goes with a table: \"angle\" (the GRA "
+                            "output angle, rad) or \"time\" (s)")
         if kinds[0] == "table":
             rows = spec["table"]
             if (not isinstance(rows, list) or not rows or
@@ -323,7 +326,8 @@ class _Reader:
                             all(isinstance(x, (int, float)) and not isinstance(x, bool)
                                 for x in r) for r in rows)):
                 raise self.fail(f"{where}.table", "expected a list of [x, torque] pairs")
-            return {"table": [[float(a), float(b)] for a, b in rows]}
+            return {"table": [[float(a), float(b)] for a, b in rows],
+                    **({"over": spec["over"]} if "over" in spec else {})}
         return {kinds[0]: self.number(spec, kinds[0], where)}
 
     def fault(self, f: dict[str, Any], where: str) -> Fault:

@@ -37,11 +37,15 @@ def rerun(folder: Path, jobs: int = 0) -> list[Comparison]:
     if not cases:
         raise CampaignError(f"campaign folder '{folder}' has no finished case to rerun")
     with tempfile.TemporaryDirectory(prefix="hlc-rerun-") as tmp:
+        # Copy every case before running any: an executable being written while another
+        # thread forks stays open in the child, and exec() of it fails (ETXTBSY).
+        for name in sorted(cases):
+            shutil.copytree(folder / "cases" / name, Path(tmp) / name,
+                            ignore=shutil.ignore_patterns(*RESULT_FILES, "summary.json",
+                                                          "log.txt"))
+
         def one(name: str) -> Comparison:
-            src = folder / "cases" / name
             dst = Path(tmp) / name
-            shutil.copytree(src, dst, ignore=shutil.ignore_patterns(*RESULT_FILES,
-                                                                     "summary.json", "log.txt"))
             execute_case(str(dst))
             recorded = cases[name].get("files", {})
             diff = tuple(f for f in RESULT_FILES

@@ -279,10 +279,15 @@ def execute_case(case_dir: str) -> dict[str, Any]:
         (d / f).unlink(missing_ok=True)
     t0 = time.monotonic()
     with (d / "log.txt").open("w") as log:
-        proc = subprocess.run(case["command"], cwd=d, stdout=log, stderr=subprocess.STDOUT)
+        try:
+            code = subprocess.run(case["command"], cwd=d, stdout=log,
+                                  stderr=subprocess.STDOUT).returncode
+        except OSError as exc:  # a missing or unexecutable ./model: the case fails, logged
+            log.write(f"hlc: error: cannot run {case['command'][0]}: {exc.strerror}\n")
+            code = 127
     wall = time.monotonic() - t0
-    summary: dict[str, Any] = {"status": "ok" if proc.returncode == 0 else "failed",
-                               "exit_code": proc.returncode, "wall_time": round(wall, 3)}
+    summary: dict[str, Any] = {"status": "ok" if code == 0 else "failed",
+                               "exit_code": code, "wall_time": round(wall, 3)}
     summary.update(evaluate(d / "result.csv", case))
     summary["files"] = {f: sha256(d / f) for f in RESULT_FILES if (d / f).is_file()}
     write_json(d / "summary.json", summary)

@@ -60,7 +60,8 @@ def test_run_writes_complete_folder(finished: Path):
     assert man["complete"] is True and man["builds"] == 1
     assert sorted(man["cases"]) == sorted(["run_m55C_nominal", "run_m55C_worst",
                                            "run_20C_nominal", "run_20C_worst",
-                                           "break_20C_nominal", "jam_20C_nominal"])
+                                           "break_20C_nominal", "gust_20C_nominal",
+                                           "jam_20C_nominal"])
     assert all(c["status"] == "ok" for c in man["cases"].values())
     for rel, digest in man["inputs"].items():  # every input copied, with its hash
         assert (finished / rel).is_file() and len(digest) == 64
@@ -83,6 +84,8 @@ def test_parameters_bound_from_kpd(finished: Path):
     assert nominal["gra.eta_opp"] == pytest.approx(0.86) and nominal["s1.GJ"] == 12220.0
     brk = json.loads((finished / "cases" / "break_20C_nominal" / "params.json").read_text())
     assert brk["s1.t_fail"] == 0.4 and brk["air.table[1,2]"] == 4000.0
+    gust = json.loads((finished / "cases" / "gust_20C_nominal" / "params.json").read_text())
+    assert gust["air.useAngle"] == 0.0 and gust["air.table[2,1]"] == 0.4
     prov = json.loads((finished / "cases" / "run_m55C_worst" / "provenance.json").read_text())
     assert prov["gra.eta_opp"].startswith("kpd GRA-I.eta_opp min at -55 degC, revision 1")
 
@@ -94,7 +97,7 @@ def test_figures_and_checks(finished: Path):
     assert cold["figures"]["mean drive torque"] > 1.3 * warm["figures"]["mean drive torque"]
     assert summary("run_m55C_worst")["figures"]["mean drive torque"] > \
         cold["figures"]["mean drive torque"]
-    for name in ("break_20C_nominal", "jam_20C_nominal", "run_20C_worst"):
+    for name in ("break_20C_nominal", "gust_20C_nominal", "jam_20C_nominal", "run_20C_worst"):
         assert all(c["passed"] for c in summary(name)["checks"]), name
 
 
@@ -109,9 +112,9 @@ def test_case_folder_alone_reproduces(finished: Path, tmp_path: Path):
 def test_rerun_from_copied_folder_is_bit_identical(finished: Path, tmp_path: Path):
     copy = shutil.copytree(finished, tmp_path / "moved")
     results = rerun(copy)
-    assert len(results) == 6 and all(r.identical for r in results)
+    assert len(results) == 7 and all(r.identical for r in results)
     r = _hlc("campaign", "rerun", str(copy))
-    assert r.returncode == 0 and "6 of 6 case(s) bit-identical" in r.stdout
+    assert r.returncode == 0 and "7 of 7 case(s) bit-identical" in r.stdout
     man = json.loads((copy / "manifest.json").read_text())
     man["cases"]["run_20C_nominal"]["files"]["result.csv"] = "0" * 64
     (copy / "manifest.json").write_text(json.dumps(man))
@@ -139,9 +142,9 @@ def test_resume_after_killed_run(campaign: Path, kpd_db):
     man = json.loads((out / "manifest.json").read_text())
     assert man["complete"] is False
     done_before = {n for n, c in man["cases"].items() if c["status"] == "ok"}
-    assert 1 <= len(done_before) < 6
+    assert 1 <= len(done_before) < 7
     report = run_campaign(campaign, out, jobs=2, progress=False, report=False)
-    assert set(report.kept) >= done_before and len(report.kept) + len(report.ran) == 6
+    assert set(report.kept) >= done_before and len(report.kept) + len(report.ran) == 7
     man = json.loads((out / "manifest.json").read_text())
     assert man["complete"] is True and all(c["status"] == "ok" for c in man["cases"].values())
 
@@ -154,7 +157,7 @@ def test_resume_redoes_damaged_cases(campaign: Path, kpd_db):
         f.write("1,2,3\n")
     report = run_campaign(campaign, out, jobs=2, progress=False, report=False)
     assert sorted(report.ran) == ["jam_20C_nominal", "run_20C_worst"]
-    assert len(report.kept) == 4
+    assert len(report.kept) == 5
 
 
 def test_twenty_cases_one_build(campaign: Path, kpd_db, monkeypatch):
@@ -179,7 +182,7 @@ def test_dask_local_cluster(campaign: Path, kpd_db):
                                   dashboard_address=None) as cluster:
         report = run_campaign(campaign, campaign.parent / "out", scheduler=cluster.scheduler_address,
                               progress=False, report=False)
-    assert len(report.ran) == 6 and not report.failed
+    assert len(report.ran) == 7 and not report.failed
     man = json.loads((campaign.parent / "out" / "manifest.json").read_text())
     assert man["complete"] is True
 
