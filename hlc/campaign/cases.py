@@ -104,18 +104,13 @@ def bind(case: Case, mi: ModelInput, repo: Repository, revision: int, model: Mod
                 case.params[name] = b.value
                 case.provenance[name] = (f"kpd {eq.kpd}.{param} {b.column} at "
                                          f"{case.temperature:g} degC, revision {b.revision}")
-    command = mi.interface.get("command")
-    if proc.command and not command:
-        raise CampaignError(f"{where}: a command needs [interface] command = \"<instance>\"",
-                            mi.path)
-    for key, v in proc.command.items():
-        put(f"{command}.{key}", v, f"procedure {proc.name}: command", where)
-    monitor = mi.interface.get("monitor")
-    if proc.monitoring and not monitor:
-        raise CampaignError(f"{where}: monitoring needs [interface] monitor = \"<instance>\"",
-                            mi.path)
-    for key, v in proc.monitoring.items():
-        put(f"{monitor}.{key}", v, f"procedure {proc.name}: monitoring", where)
+    for role, values in (("command", proc.command), ("monitor", proc.monitoring)):
+        instance = mi.interface.get(role)
+        if values and not instance:
+            raise CampaignError(f"{where}: its {role} parameters need [interface] {role} = "
+                                "\"<instance>\"", mi.path)
+        for key, v in values.items():
+            put(f"{instance}.{key}", v, f"procedure {proc.name}: {role}", where)
     loads = mi.interface.get("air_loads", {})
     for gra, spec in proc.air_loads.items():
         targets = sorted(set(loads.values())) if gra == "*" else [loads.get(gra)]

@@ -49,6 +49,23 @@ static void swap_columns(int32_t n, hlc_real *A, int32_t p, int32_t q) {
   }
 }
 
+/* Complete pivoting: the largest |A[i][j]| of the trailing block i, j >= k (first one on ties),
+ * its position in *pi, *pj (k, k when the block is all zero). */
+static hlc_real largest_entry(int32_t n, const hlc_real *A, int32_t k, int32_t *pi, int32_t *pj) {
+  hlc_real best = 0;
+  *pi = *pj = k;
+  for (int32_t i = k; i < n; i++)
+    for (int32_t j = k; j < n; j++) {
+      hlc_real a = fabs(A[(size_t)i * (size_t)n + (size_t)j]);
+      if (a > best) {
+        best = a;
+        *pi = i;
+        *pj = j;
+      }
+    }
+  return best;
+}
+
 /* Continue the elimination of A z = b from step k0 with complete pivoting. A rank-deficient
  * but consistent system -- two stuck friction elements holding the same motion share one torque
  * (msl-rotational.md §7) -- gets the basic solution: the undetermined unknowns (the last
@@ -66,17 +83,8 @@ static int solve_deficient(int32_t n, hlc_real *A, hlc_real *b, int32_t k0, hlc_
   for (int32_t j = 0; j < n; j++) perm[j] = j;
   int32_t rank = n;
   for (int32_t k = k0; k < n; k++) {
-    int32_t pi = k, pj = k;
-    hlc_real best = 0;
-    for (int32_t i = k; i < n; i++)
-      for (int32_t j = k; j < n; j++) {
-        hlc_real a = fabs(A[(size_t)i * (size_t)n + (size_t)j]);
-        if (a > best) {
-          best = a;
-          pi = i;
-          pj = j;
-        }
-      }
+    int32_t pi, pj;
+    hlc_real best = largest_entry(n, A, k, &pi, &pj);
     if (!(best > tol) || !isfinite(best)) {
       rank = k;
       break;
@@ -239,17 +247,7 @@ static void lu_factor(int32_t n, const hlc_real *A0, hlc_real *c, int deficient_
       }
     }
     if (full) {
-      best = 0;
-      pi = pj = k;
-      for (int32_t i = k; i < n; i++)
-        for (int32_t j = k; j < n; j++) {
-          hlc_real a = fabs(LU[(size_t)i * (size_t)n + (size_t)j]);
-          if (a > best) {
-            best = a;
-            pi = i;
-            pj = j;
-          }
-        }
+      best = largest_entry(n, LU, k, &pi, &pj);
       if (!(best > tol) || !isfinite(best)) {
         rank = k;
         break;
