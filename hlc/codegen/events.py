@@ -21,6 +21,7 @@ import symengine as se
 
 from hlc.codegen.literals import c_int, c_string
 from hlc.codegen.lower import Sequence
+from hlc.ir import plan as P
 from hlc.ir.dae import INITIAL_ONLY, SAMPLE, STATE_EVENT, TIME_EVENT
 
 if TYPE_CHECKING:
@@ -48,6 +49,15 @@ def register_storage(cb: "ContextBuilder") -> None:
 def _value(c: Any) -> Any:
     """A condition as 0/1 (for a work cell)."""
     return se.Piecewise((se.Integer(1), c), (se.Integer(0), se.true))
+
+
+def _block_exprs(block: Any) -> list[Any]:
+    """Every expression a plan block evaluates."""
+    if isinstance(block, P.Assign):
+        return [block.expr]
+    if isinstance(block, P.LinearSystem):
+        return [*block.matrix, *block.rhs]
+    return [e for a in block.inner for e in _block_exprs(a)] + list(block.residuals)
 
 
 def _where(span: Any) -> str:
@@ -108,6 +118,62 @@ class HybridCode:
             seq.raw(f"if ({cond} != 0) hlc_request_terminate(e->d, {c_string(a_.message)}, "
                     f"{c_string(_where(a_.span))});", uses=("w",))
 
+    def _guards(self) -> dict[str, Any]:
+        """Relation -> the condition under which its value can matter, where that condition
+        changes only at events (parameters, discrete values, pre(), relation indicators).
+
+        A relation that occurs only inside `g and (...)` (or in the branch of an if-expression
+        whose condition is g) cannot change anything while g is false: MSL's friction
+        `startForward = pre(mode) == Stuck and sa > tau0_max or ...` makes `sa > tau0_max`
+        irrelevant while the element slides.  Its zero crossing is masked then (a constant),
+        which spares the silent events of every crossing of inactive limits.  The guard can
+        only change at an event that changes a discrete value, and such an event restarts
+        the solver, which re-reads the masks.  Relations with an unguarded occurrence are
+        never masked."""
+        rel_names = {r.name for r in self.plan.relations}
+        occurrences: dict[str, list[tuple[Any, ...]]] = {}
+        constant = self.cb._is_event_constant
+
+        def visit(e: Any, guard: tuple[Any, ...]) -> None:
+            if isinstance(e, se.Symbol):
+                if e.name in rel_names:
+                    occurrences.setdefault(e.name, []).append(guard)
+                return
+            if not e.free_symbols & wanted:
+                return
+            if isinstance(e, se.And):
+                args = e.args
+                for i, a in enumerate(args):
+                    visit(a, guard + tuple(b for j, b in enumerate(args)
+                                           if j != i and constant((b,))))
+                return
+            if isinstance(e, se.Piecewise):
+                args = e.args
+                earlier: list[Any] = []
+                for value, cond in zip(args[0::2], args[1::2]):
+                    before = tuple(se.Not(c) for c in earlier if constant((c,)))
+                    visit(cond, guard + before)
+                    here = (cond,) if cond is not se.true and constant((cond,)) else ()
+                    visit(value, guard + before + here)
+                    earlier.append(cond)
+                return
+            for a in e.args:
+                visit(a, guard)
+        wanted = {se.Symbol(n) for n in rel_names}
+        for block in self.plan.ode_blocks + self.plan.discrete_blocks:
+            for e in _block_exprs(block):
+                visit(e, ())
+        for r in self.plan.reinits:
+            visit(_value(r.condition), ())
+            visit(r.expr, ())
+        for a_ in self.plan.assertions:
+            visit(_value(a_.condition), ())
+        masks: dict[str, Any] = {}
+        for name, guards in occurrences.items():
+            if all(guards):
+                masks[name] = se.Or(*(se.And(*g) for g in guards))
+        return masks
+
     def functions(self, init_parts: list[Any], ode_parts: list[Any]) -> list["Function"]:
         from hlc.codegen.context import Function
         cb = self.cb
@@ -133,9 +199,13 @@ class HybridCode:
                         body, [], "return 0;", False)]
 
         zc = Sequence("zc")
+        guards = self._guards()
         for i, r in enumerate(self.plan.relations[:self.n_state_events]):
             args = self._cells(zc, r.expr, r.scale)
-            zc.raw(f"e->r[{i}] = hlc_rel_crossing(e->d, {i}, {args});", uses=("w",))
+            crossing = f"hlc_rel_crossing(e->d, {i}, {args})"
+            if guards.get(r.name) is not None:  # masked while its guard is false
+                crossing = f"({self._cells(zc, guards[r.name])} != 0 ? {crossing} : 1.0)"
+            zc.raw(f"e->r[{i}] = {crossing};", uses=("w",))
         zc_parts = cb._lower(zc)
         out.append(Function(
             "static int model_zero_crossings(hlc_data *d, hlc_real t, const hlc_real *x, "
