@@ -48,7 +48,6 @@ class RunReport:
     ran: list[str]
     kept: list[str]
     failed: list[str]
-    builds: int
 
 
 def sha256(path: Path) -> str:
@@ -136,7 +135,7 @@ def run_campaign(path: Path, out: Path | None = None, *, jobs: int = 0,
         from hlc.campaign.report import write_report
         write_report(folder)
     failed = [n for n, c in manifest["cases"].items() if c["status"] == "failed"]
-    return RunReport(folder, pending, kept, failed, 1)
+    return RunReport(folder, pending, kept, failed)
 
 
 def _check_folder(folder: Path, mi: ModelInput) -> None:
