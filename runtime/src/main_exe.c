@@ -97,10 +97,15 @@ static void list_model(const hlc_model *m, const hlc_data *d) {
   static const char *types[] = {"Real", "Integer", "Boolean"};
   printf("model %s\n", m->name);
   printf("parameters (%d):\n", (int)m->n_params);
-  for (int32_t i = 0; i < m->n_params; i++)
-    printf("  %-8s %s = %.17g%s%s%s\n", types[m->params[i].type], m->params[i].name, d->p[i],
-           m->params[i].unit ? " [" : "", m->params[i].unit ? m->params[i].unit : "",
-           m->params[i].unit ? "]" : "");
+  for (int32_t i = 0; i < m->n_params; i++) {
+    const char *unit = m->params[i].unit;
+    if (m->params[i].flags & HLC_PARAM_DEPENDENT) /* its value exists only after initialize */
+      printf("  %-8s %s (computed from other parameters)%s%s%s\n", types[m->params[i].type],
+             m->params[i].name, unit ? " [" : "", unit ? unit : "", unit ? "]" : "");
+    else
+      printf("  %-8s %s = %.17g%s%s%s\n", types[m->params[i].type], m->params[i].name, d->p[i],
+             unit ? " [" : "", unit ? unit : "", unit ? "]" : "");
+  }
   int n = hlc_output_refs(m, NULL);
   hlc_output_ref *refs = malloc(sizeof *refs * (size_t)(n > 0 ? n : 1));
   if (!refs) return;

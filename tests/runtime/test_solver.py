@@ -82,6 +82,7 @@ def test_dependent_parameter_is_computed_and_cannot_be_set(builder, tmp_path):
     proc = run_exe(exe, "--list", "-p", "omega=4", cwd=tmp_path)
     assert proc.returncode == 0
     assert re.search(r"Real\s+omega = 4\b", proc.stdout)
+    assert re.search(r"Real\s+omega_d \(computed from other parameters\)", proc.stdout)
     assert "seg[1].mass.s" in proc.stdout
 
 
