@@ -325,7 +325,9 @@ def _execute_dask(address: str, dirs: dict[str, str], done: Callable, advance: C
             from None
     try:
         names = list(dirs)
-        futures = client.map(execute_case, [dirs[n] for n in names], key=[f"hlc-{n}-{time.time_ns()}" for n in names], pure=False)
+        stamp = time.time_ns()  # unique task keys: a rerun of the same case is a new task
+        futures = client.map(execute_case, [dirs[n] for n in names],
+                             key=[f"hlc-{n}-{stamp}" for n in names], pure=False)
         index = {f.key: n for f, n in zip(futures, names)}
         for fut in dask_completed(futures):
             done(index[fut.key], fut.result())
