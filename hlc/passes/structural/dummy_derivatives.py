@@ -39,7 +39,7 @@ from hlc.passes.structural.pivoting import choose_by_pivoting
 
 
 Pivot = Callable[[int, int], float]  # (equation, column) -> |dG_e/dz_c| at the start point
-MAX_NUMERIC_LEVEL = 4000  # components of a level with more equations are chosen structurally
+MAX_NUMERIC_LEVEL = 1500  # components of a level with more equations are chosen structurally
 
 
 def select_states(r: IndexReduction, pivot: Pivot | None = None) -> StateSelection:

@@ -50,20 +50,36 @@ def choose_by_pivoting(eqs: Sequence[int], ranked: Sequence[int],
         first = k
         while k < len(ranked) and ranks[k] == ranks[first]:
             k += 1
-        free = np.zeros(len(ranked), dtype=bool)
-        free[first:k] = True
+        cols = np.arange(first, k)  # this class's columns still free
+        # per live row: its largest entry in the free columns (value, column); only the rows
+        # an elimination touches are looked at again, so a sparse level stays cheap
+        best = np.full(len(eqs), -1.0)
+        where = np.zeros(len(eqs), dtype=int)
+
+        def refresh(r_idx: np.ndarray) -> None:
+            if len(cols) == 0:
+                best[r_idx] = -1.0
+                return
+            block = np.abs(rows[np.ix_(r_idx, cols)])
+            j = np.argmax(block, axis=1)  # first maximum: ties go to the earlier column
+            best[r_idx] = np.where(live[r_idx], block[np.arange(len(r_idx)), j], -1.0)
+            where[r_idx] = cols[j]
+        refresh(np.flatnonzero(live))
         while live.any():
-            block = np.where(live[:, None] & free[None, :], np.abs(rows), 0.0)
-            flat = int(np.argmax(block))  # first maximum: ties go to the earlier row, column
-            br, bc = divmod(flat, len(ranked))
-            if block[br, bc] <= tol:
+            br = int(np.argmax(best))  # first maximum: ties go to the earlier row
+            if best[br] <= tol:
                 break
+            bc = int(where[br])
             chosen.append(bc)
-            free[bc] = False
+            cols = cols[cols != bc]
             live[br] = False
+            best[br] = -1.0
             prow = rows[br]
-            factors = np.where(live, rows[:, bc] / prow[bc], 0.0)
-            rows -= factors[:, None] * prow[None, :]  # eliminate the pivot column
+            touched = np.flatnonzero(live & (rows[:, bc] != 0))
+            if len(touched):  # eliminate the pivot column from the rows that have it
+                rows[touched] -= np.outer(rows[touched, bc] / prow[bc], prow)
+            stale = np.flatnonzero(live & (where == bc))
+            refresh(np.union1d(touched, stale))
     if live.any():
         return None
     return sorted(ranked[c] for c in chosen)
