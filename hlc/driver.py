@@ -83,8 +83,38 @@ def plan_model(path: str | Path, model: str | None = None,
     with gc_paused():  # as in the front end: 30-40 % of the passes' time at N = 1,000
         art.dae = to_dae(art.flat)                   # aliases eliminated, symengine residuals
         art.plan, art.structure, warnings = reassemble(art.dae)  # index reduction, BLT, blocks
+        art.plan = inputs_as_parameters(art.plan, art.flat, art.dae.inputs)  # storage of inputs
     art.warnings += warnings
     return art
+
+
+def inputs_as_parameters(plan: SimPlan, flat: FlatModel, inputs: tuple[str, ...]) -> SimPlan:
+    """Top-level inputs get storage: one run-time settable parameter slot each (after the
+    parameters), with the input's literal start value (else 0) as default.
+
+    The structural passes treat a top-level input as known (like a parameter), so generated
+    code reads it from `p[]`: the executable sets it like a parameter (`-p u=1`, constant over
+    the run) and an FMU sets it between communication steps (hlc/fmu)."""
+    if not inputs:
+        return plan
+    import dataclasses
+    from hlc.ir.expr import Bool, Num, Unary
+    from hlc.ir.plan import PARAM, Parameter, Slot
+    by_name = {v.name: v for v in flat.variables}
+    extra = []
+    for k, name in enumerate(inputs):
+        v = by_name[name]
+        start, default = v.start, 0.0
+        negate = isinstance(start, Unary) and start.op == "-"
+        if negate:
+            start = start.operand  # type: ignore[union-attr]
+        if isinstance(start, (Num, Bool)):
+            default = float(start.value) * (-1.0 if negate else 1.0)
+        unit = v.attribute("unit", "")
+        slot = Slot(name, PARAM, len(plan.parameters) + k, v.type,
+                    unit if isinstance(unit, str) else "", v.comment)
+        extra.append(Parameter(slot, default, None))
+    return dataclasses.replace(plan, parameters=plan.parameters + tuple(extra))
 
 
 def _declarations(cls: ClassNode) -> dict[str, Span]:

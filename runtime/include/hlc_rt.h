@@ -342,6 +342,23 @@ void hlc_sim_options_default(const hlc_model *m, hlc_sim_options *opt);
  * HLC_ERR_* code with stats->message explaining it; rows written so far stay in the sink. */
 int hlc_simulate(hlc_data *d, const hlc_sim_options *opt, hlc_result_sink *sink,
                  hlc_sim_stats *stats);
+/* The same integration one step at a time, for co-simulation (the FMU wrapper): begin
+ * initializes d at opt->run.start_time exactly as hlc_simulate does and sets CVODE up (a model
+ * without states is refused: HLC_ERR_MODEL); step_to integrates to tout (<= the run's stop
+ * time), with every event on the way handled as in hlc_simulate; after the model's parameters
+ * (its inputs) were changed between steps, restart runs an event iteration at the current time
+ * (hybrid models) and restarts CVODE there. Failures return an HLC_ERR_* code with
+ * stats->message set (`stats` must stay valid until end); after terminate() step_to returns
+ * HLC_OK with stats->terminated set and does not advance. end (terminal = 1: the terminal()
+ * event iteration first) frees the stepper. hlc_simulate is begin + step_to on the output grid
+ * + end, so a co-simulation with the output interval as its step gives the same values. */
+typedef struct hlc_stepper hlc_stepper;
+int hlc_stepper_begin(hlc_data *d, const hlc_sim_options *opt, hlc_stepper **out,
+                      hlc_sim_stats *stats);
+int hlc_stepper_step_to(hlc_stepper *s, hlc_real tout);
+hlc_real hlc_stepper_time(const hlc_stepper *s);
+int hlc_stepper_restart(hlc_stepper *s);
+int hlc_stepper_end(hlc_stepper *s, int terminal);
 /* SUNDIALS version the runtime was compiled against, e.g. "6.4.1". */
 const char *hlc_sundials_version(void);
 

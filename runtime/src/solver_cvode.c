@@ -23,9 +23,15 @@
 
 _Static_assert(sizeof(sunrealtype) == sizeof(hlc_real), "SUNDIALS must use double precision");
 
-typedef struct sim {
+typedef struct hlc_stepper {
   hlc_data *d;
   const hlc_model *m;
+  hlc_sim_stats *st;          /* statistics and the failure message of the run */
+  hlc_result_sink *sink;      /* may be NULL (co-simulation) */
+  hlc_experiment run;
+  long max_steps;
+  int max_iter;
+  int sink_open;
   int32_t n;
   int sparse;                 /* linear solver in use */
   /* pattern in use (sparse), 0-based CSC */
@@ -42,6 +48,16 @@ typedef struct sim {
   /* hybrid: the values just before an event (left limits), for its first result row */
   hlc_real *left_x, *left_xdot, *left_v, *left_d, *left_rel;
   char sun_msg[1024];
+  /* solver */
+  SUNContext ctx;
+  N_Vector y, atol;
+  SUNMatrix A;
+  SUNLinearSolver LS;
+  void *mem;
+  int *rootsfound;
+  /* integration state between calls of sim_step_to */
+  hlc_real t, t_event, last_event;
+  int burst;                  /* consecutive events without time advancing: chattering */
 } sim;
 
 void hlc_sim_options_default(const hlc_model *m, hlc_sim_options *opt) {
@@ -393,59 +409,37 @@ static void sim_free(sim *s) {
   s->d->left_x = s->d->left_v = NULL;
 }
 
-int hlc_simulate(hlc_data *d, const hlc_sim_options *opt, hlc_result_sink *sink,
-                 hlc_sim_stats *st) {
-  const hlc_model *m = d->model;
-  hlc_sim_options defaults;
-  if (!opt) {
-    hlc_sim_options_default(m, &defaults);
-    opt = &defaults;
-  }
-  memset(st, 0, sizeof *st);
-  double wall0 = now_seconds();
-  hlc_experiment run = opt->run;
-  st->linear_solver = "none";
-  if (hlc_model_validate(m, st->message, sizeof st->message) != HLC_OK) {
-    if (sink && sink->end) sink->end(sink->ctx, d, HLC_ERR_MODEL);
-    return HLC_ERR_MODEL;
-  }
-  long max_steps = opt->max_steps > 0 ? opt->max_steps : 100000;
-  int max_iter = opt->max_event_iterations > 0 ? opt->max_event_iterations : 100;
-  st->linear_solver = "none";
-  if (!(run.stop_time > run.start_time) || !(run.interval > 0) || !(run.tolerance > 0) ||
-      !isfinite(run.stop_time) || !isfinite(run.start_time)) {
+/* The experiment hlc_simulate and the stepper accept. */
+static int check_run(const hlc_experiment *run, hlc_sim_stats *st) {
+  if (!(run->stop_time > run->start_time) || !(run->interval > 0) || !(run->tolerance > 0) ||
+      !isfinite(run->stop_time) || !isfinite(run->start_time)) {
     snprintf(st->message, sizeof st->message,
              "bad experiment: start %g, stop %g, interval %g, tolerance %g (need stop > start, "
-             "interval > 0, tolerance > 0)", run.start_time, run.stop_time, run.interval,
-             run.tolerance);
+             "interval > 0, tolerance > 0)", run->start_time, run->stop_time, run->interval,
+             run->tolerance);
     return HLC_ERR_USAGE;
   }
+  return HLC_OK;
+}
 
-  sim S;
-  memset(&S, 0, sizeof S);
-  sim *s = &S;
-  s->d = d;
-  s->m = m;
+/* Initialization at t = start: the model's initialize, the initial event iteration of a hybrid
+ * model, the outputs and assertions, then the sink's begin and its first row. */
+static int sim_initialize(sim *s) {
+  hlc_data *d = s->d;
+  const hlc_model *m = s->m;
+  hlc_sim_stats *st = s->st;
+  hlc_result_sink *sink = s->sink;
+  int rc;
   /* a hybrid model without states gets one dummy state (x' = 0): its events still need the
    * solver's root finding and time stops */
   s->n = m->n_states > 0 || !m->event_update ? m->n_states : 1;
-  int rc = HLC_OK, sink_open = 0, f = CV_SUCCESS, want;
-  hlc_real t = run.start_time;
-  long nint;
-  SUNContext ctx = NULL;
-  N_Vector y = NULL, atol = NULL;
-  SUNMatrix A = NULL;
-  SUNLinearSolver LS = NULL;
-  void *mem = NULL;
-  int *rootsfound = NULL;
-
-  /* --- initialization --- */
-  d->t = run.start_time;
+  s->t = s->run.start_time;
+  d->t = s->run.start_time;
   d->message[0] = '\0';
   { /* the left limits at events: pre() of continuous variables, the first row of an event */
     size_t nx = (size_t)m->n_states, nv = (size_t)m->n_reals, nd = (size_t)m->n_discrete;
     s->left_x = calloc(2 * nx + nv + nd + (size_t)m->n_relations + 1, sizeof(hlc_real));
-    if (!s->left_x) goto oom;
+    if (!s->left_x) return -1;
     s->left_xdot = s->left_x + nx;
     s->left_v = s->left_xdot + nx;
     s->left_d = s->left_v + nv;
@@ -456,10 +450,9 @@ int hlc_simulate(hlc_data *d, const hlc_sim_options *opt, hlc_result_sink *sink,
   int irc = m->initialize(d);
   if (irc != 0) {
     snprintf(st->message, sizeof st->message, "initialization failed at t = %g: %s",
-             run.start_time, d->message[0] ? d->message : "(no message from the model)");
-    st->t_end = run.start_time;
-    rc = HLC_ERR_INIT;
-    goto done;
+             s->run.start_time, d->message[0] ? d->message : "(no message from the model)");
+    st->t_end = s->run.start_time;
+    return HLC_ERR_INIT;
   }
   if (m->event_update) { /* hybrid: the initial event iteration, initial() = true */
     keep_left(s);         /* pre() of a continuous variable at initialization: its start */
@@ -469,28 +462,346 @@ int hlc_simulate(hlc_data *d, const hlc_sim_options *opt, hlc_result_sink *sink,
     d->sampling = 1;
     static const char prefix[] = "initialization failed: ";
     memcpy(st->message, prefix, sizeof prefix);
-    if (hlc_event_iteration(d, run.start_time, max_iter, st->message + sizeof prefix - 1,
+    if (hlc_event_iteration(d, s->run.start_time, s->max_iter, st->message + sizeof prefix - 1,
                             sizeof st->message - sizeof prefix + 1, &st->event_passes) != HLC_OK) {
-      st->t_end = run.start_time;
-      rc = HLC_ERR_INIT;
-      goto done;
+      st->t_end = s->run.start_time;
+      return HLC_ERR_INIT;
     }
     st->message[0] = '\0';
   }
-  if (outputs_at(s, run.start_time) != 0 || check_at(s, run.start_time) != 0) {
+  if (outputs_at(s, s->run.start_time) != 0 || check_at(s, s->run.start_time) != 0) {
     snprintf(st->message, sizeof st->message, "evaluating the model at t = %g failed: %s",
-             run.start_time, d->message[0] ? d->message : "(no message from the model)");
-    rc = HLC_ERR_INIT;
-    goto done;
+             s->run.start_time, d->message[0] ? d->message : "(no message from the model)");
+    return HLC_ERR_INIT;
   }
   if (sink) {
-    if ((rc = sink->begin(sink->ctx, d, &run)) != HLC_OK) {
+    if ((rc = sink->begin(sink->ctx, d, &s->run)) != HLC_OK) {
       snprintf(st->message, sizeof st->message, "cannot write the result file");
-      goto done;
+      return rc;
     }
-    sink_open = 1;
+    s->sink_open = 1;
   }
-  if ((rc = emit(s, sink, st)) != HLC_OK) goto io_fail;
+  if (emit(s, sink, st) != HLC_OK) {
+    snprintf(st->message, sizeof st->message, "cannot write the result file");
+    return HLC_ERR_IO;
+  }
+  return HLC_OK;
+}
+
+/* CVODE, its linear solver and root finding for s->n > 0 states (returns -1 on out of
+ * memory, else HLC_OK or HLC_ERR_SIMULATION with the message set). */
+static int sim_setup_solver(sim *s, const hlc_sim_options *opt) {
+  const hlc_model *m = s->m;
+  hlc_data *d = s->d;
+  hlc_sim_stats *st = s->st;
+  int f;
+  int want = opt->linear_solver == HLC_LINSOL_AUTO
+                 ? (m->linear_solver == HLC_LS_SPARSE ? HLC_LINSOL_SPARSE : HLC_LINSOL_DENSE)
+                 : opt->linear_solver;
+#ifndef HLC_HAVE_KLU
+  if (want == HLC_LINSOL_SPARSE) {
+    hlc_log(d, HLC_LOG_WARNING, "this runtime was built without KLU: using the dense solver");
+    want = HLC_LINSOL_DENSE;
+  }
+#endif
+  s->sparse = want == HLC_LINSOL_SPARSE;
+  s->nominal = malloc(sizeof(hlc_real) * (size_t)s->n);
+  if (!s->nominal) return -1;
+  for (int32_t i = 0; i < s->n; i++) {
+    hlc_real nom = m->state_nominal ? fabs(m->state_nominal[i]) : 1.0;
+    s->nominal[i] = nom > 0 && isfinite(nom) ? nom : 1.0;
+  }
+  /* pattern in use */
+  if (m->linear_solver == HLC_LS_SPARSE) {
+    s->nnz = m->jac_nnz;
+    s->model_jac_is_sparse = 1;
+  } else {
+    s->nnz = s->n * s->n; /* full pattern: CSC value order == column-major */
+    s->model_jac_is_sparse = 0;
+  }
+  if (s->sparse || s->model_jac_is_sparse) {
+    s->colptr = malloc(sizeof(int32_t) * ((size_t)s->n + 1));
+    s->rowind = malloc(sizeof(int32_t) * (size_t)(s->nnz > 0 ? s->nnz : 1));
+    if (!s->colptr || !s->rowind) return -1;
+    if (m->linear_solver == HLC_LS_SPARSE) {
+      memcpy(s->colptr, m->jac_colptr, sizeof(int32_t) * ((size_t)s->n + 1));
+      memcpy(s->rowind, m->jac_rowind, sizeof(int32_t) * (size_t)s->nnz);
+    } else {
+      for (int32_t j = 0; j <= s->n; j++) s->colptr[j] = j * s->n;
+      for (int32_t q = 0; q < s->nnz; q++) s->rowind[q] = q % s->n;
+    }
+  }
+
+  if (HLC_SUN_CONTEXT_CREATE(&s->ctx) != 0) return -1;
+  s->y = N_VMake_Serial(s->n, d->x, s->ctx);
+  s->atol = N_VNew_Serial(s->n, s->ctx);
+  if (!s->y || !s->atol) return -1;
+  /* absolute tolerance: 10% of the relative one on the nominal scale (like DASSL in Dymola, whose
+   * results hlc is compared with, it keeps small signals -- a creeping gear -- accurate) */
+  for (int32_t i = 0; i < s->n; i++) NV_Ith_S(s->atol, i) = 0.1 * s->run.tolerance * s->nominal[i];
+  s->mem = CVodeCreate(CV_BDF, s->ctx);
+  if (!s->mem) return -1;
+  HLC_SUN_ERRH_INSTALL(s->ctx, s->mem, hlc_cvode_errh, s);
+  f = CVodeInit(s->mem, cv_rhs, s->run.start_time, s->y);
+  if (f == CV_SUCCESS) f = CVodeSetUserData(s->mem, s);
+  if (f == CV_SUCCESS) f = CVodeSVtolerances(s->mem, s->run.tolerance, s->atol);
+  if (f == CV_SUCCESS) f = CVodeSetMaxNumSteps(s->mem, s->max_steps);
+  if (f == CV_SUCCESS) f = CVodeSetStopTime(s->mem, s->run.stop_time);
+  if (f != CV_SUCCESS) {
+    failure_message(s, st, f, s->run.start_time);
+    return HLC_ERR_SIMULATION;
+  }
+  if (s->sparse) {
+#ifdef HLC_HAVE_KLU
+    s->A = SUNSparseMatrix(s->n, s->n, s->nnz, CSC_MAT, s->ctx);
+    if (!s->A) return -1;
+    load_pattern(s, s->A);
+    s->LS = SUNLinSol_KLU(s->y, s->A, s->ctx);
+    st->linear_solver = "klu";
+    if (!m->jacobian) {
+      s->ytmp = N_VNew_Serial(s->n, s->ctx);
+      s->ftmp = N_VNew_Serial(s->n, s->ctx);
+      if (!s->ytmp || !s->ftmp || build_groups(s) != 0) return -1;
+      hlc_log(d, HLC_LOG_INFO, "sparse finite-difference Jacobian: %d column groups for %d states",
+              (int)s->ngroups, (int)s->n);
+    }
+#endif
+  } else {
+    s->A = SUNDenseMatrix(s->n, s->n, s->ctx);
+    if (!s->A) return -1;
+    s->LS = SUNLinSol_Dense(s->y, s->A, s->ctx);
+    st->linear_solver = "dense";
+    if (m->jacobian && s->model_jac_is_sparse) {
+      s->jbuf = malloc(sizeof(hlc_real) * (size_t)s->nnz);
+      if (!s->jbuf) return -1;
+    }
+  }
+  if (!s->LS) return -1;
+  f = CVodeSetLinearSolver(s->mem, s->LS, s->A);
+  if (f == CV_SUCCESS && s->sparse) f = CVodeSetJacFn(s->mem, jac_sparse);
+  if (f == CV_SUCCESS && !s->sparse && m->jacobian) f = CVodeSetJacFn(s->mem, jac_dense);
+  if (f == CV_SUCCESS && m->n_zero_crossings > 0) {
+    f = CVodeRootInit(s->mem, m->n_zero_crossings, cv_roots);
+    s->rootsfound = calloc((size_t)m->n_zero_crossings, sizeof(int));
+    if (!s->rootsfound) return -1;
+  }
+  if (f != CV_SUCCESS) {
+    failure_message(s, st, f, s->run.start_time);
+    return HLC_ERR_SIMULATION;
+  }
+  s->t_event = next_time_event(s, s->t);
+  s->last_event = -HUGE_VAL;
+  s->burst = 0;
+  return HLC_OK;
+}
+
+static int oom(sim *s) {
+  snprintf(s->st->message, sizeof s->st->message,
+           "out of memory setting up the solver for %d states", (int)s->n);
+  return HLC_ERR_SIMULATION;
+}
+
+/* Integrate from s->t to tout (<= stop time), handling every event on the way: each event
+ * gives its rows before and after (silent ones none), then a row at tout unless an event at
+ * tout stands for it. Returns HLC_OK (also after terminate(): s->st->terminated), or an error
+ * code with the message set. */
+static int sim_step_to(sim *s, hlc_real tout) {
+  const hlc_model *m = s->m;
+  hlc_data *d = s->d;
+  hlc_sim_stats *st = s->st;
+  hlc_result_sink *sink = s->sink;
+  void *mem = s->mem;
+  int rc = HLC_OK, f;
+  hlc_real t = s->t;
+  for (;;) {
+    d->message[0] = '\0';
+    s->sun_msg[0] = '\0';
+    f = CVodeSetStopTime(mem, s->t_event < s->run.stop_time ? s->t_event : s->run.stop_time);
+    if (f == CV_SUCCESS) f = CVode(mem, tout, s->y, &t, CV_NORMAL);
+    if (f < 0) {
+      sunrealtype tcur = t;
+      CVodeGetCurrentTime(mem, &tcur);
+      failure_message(s, st, f, tcur);
+      st->t_end = tcur;
+      /* last accepted solver state as a final row, so the result shows where it went wrong */
+      if (tcur > d->t && CVodeGetDky(mem, tcur, 0, s->y) == CV_SUCCESS) {
+        char keep[sizeof d->message];
+        memcpy(keep, d->message, sizeof keep);
+        if (outputs_at(s, tcur) == 0) emit(s, sink, st);
+        memcpy(d->message, keep, sizeof keep);
+      }
+      s->t = tcur;
+      return HLC_ERR_SIMULATION;
+    }
+    s->t = t;
+    int time_event = s->t_event <= s->run.stop_time && t >= s->t_event - HLC_TIME_EPS(s->t_event);
+    if (f == CV_ROOT_RETURN || time_event) {
+      /* event: keep the left limits, iterate, then rows before and after, restart */
+      if (time_event && f != CV_ROOT_RETURN) t = s->t = s->t_event;
+      if (outputs_at(s, t) != 0) goto ev_fail;
+      keep_left(s);
+      if (f == CV_ROOT_RETURN) {
+        CVodeGetRootInfo(mem, s->rootsfound);
+        for (int32_t i = 0; i < m->n_zero_crossings; i++) /* the crossing decides */
+          if (s->rootsfound[i]) {
+            d->rel[i] = s->rootsfound[i] > 0 ? 1.0 : 0.0;
+            hlc_log(d, HLC_LOG_DEBUG, "state event t = %.12g: `%s` -> %g", (double)t,
+                    m->relations[i].label, (double)d->rel[i]);
+          }
+      }
+      d->sampling = time_event;
+      /* a silent event (below) does not count: clusters of crossings 1e-11 s apart in
+       * sliding elements are not chattering when none of them changes anything */
+      int burst_before = s->burst;
+      hlc_real last_before = s->last_event;
+      s->burst = t - s->last_event <= 1e-10 * fmax(1.0, fabs(t)) ? s->burst + 1 : 0;
+      s->last_event = t;
+      if (s->burst >= 100) {
+        chattering_report(s, st, t, s->rootsfound, f == CV_ROOT_RETURN);
+        st->t_end = t;
+        return HLC_ERR_SIMULATION;
+      }
+      if (hlc_event_iteration(d, t, s->max_iter, st->message, sizeof st->message,
+                              &st->event_passes) != HLC_OK) {
+        st->t_end = t;
+        return HLC_ERR_SIMULATION;
+      }
+      if (outputs_at(s, t) != 0) goto ev_fail;
+      if (!time_event && silent(s)) { /* nothing the solver sees changed: carry on */
+        st->silent_events++;
+        s->burst = burst_before;
+        s->last_event = last_before;
+        continue;
+      }
+      if ((rc = emit_left(s, sink, st)) != HLC_OK) goto ev_fail;
+      st->events++;
+      if (f == CV_ROOT_RETURN) st->state_events++;
+      else st->time_events++;
+      /* the right limits were computed for the silence check above */
+      if ((rc = emit(s, sink, st)) != HLC_OK || check_at(s, t) != 0) goto ev_fail;
+      if (d->terminate) {
+        st->t_end = t;
+        st->terminated = 1;
+        snprintf(st->message, sizeof st->message, "terminate() at t = %.10g: %s", (double)t,
+                 d->terminate_message);
+        return HLC_OK;
+      }
+      add_counters(mem, st); /* a restart zeroes CVODE's counters */
+      if ((f = CVodeReInit(mem, t, s->y)) != CV_SUCCESS) {
+        failure_message(s, st, f, t);
+        return HLC_ERR_SIMULATION;
+      }
+      s->t_event = next_time_event(s, t);
+      if (t >= tout - HLC_TIME_EPS(tout)) return HLC_OK; /* the event rows stand for tout */
+      continue;
+    }
+    if (outputs_at(s, t) != 0) {
+      snprintf(st->message, sizeof st->message, "simulation failed at t = %.10g: %s",
+               (double)t, d->message);
+      st->t_end = t;
+      return HLC_ERR_SIMULATION;
+    }
+    if (emit(s, sink, st) != HLC_OK) {
+      snprintf(st->message, sizeof st->message, "cannot write the result file");
+      return HLC_ERR_IO;
+    }
+    if (check_at(s, t) != 0) { /* after the row: the result shows the failing values */
+      snprintf(st->message, sizeof st->message, "simulation failed at t = %.10g: %s",
+               (double)t, d->message);
+      st->t_end = t;
+      return HLC_ERR_SIMULATION;
+    }
+    return HLC_OK;
+  }
+ev_fail:
+  if (rc == HLC_OK) {
+    snprintf(st->message, sizeof st->message, "simulation failed at t = %.10g: event handling "
+             "failed: %s", (double)t, d->message[0] ? d->message : "(no message)");
+    rc = HLC_ERR_SIMULATION;
+  }
+  st->t_end = t;
+  return rc;
+}
+
+/* terminal() holds in a last event iteration (after a successful run to the stop time). */
+static int sim_terminal(sim *s) {
+  s->st->t_end = s->t;
+  if (!s->m->event_update) return HLC_OK;
+  s->d->terminal = 1;
+  if (hlc_event_iteration(s->d, s->t, s->max_iter, s->st->message, sizeof s->st->message,
+                          &s->st->event_passes) != HLC_OK)
+    return HLC_ERR_SIMULATION;
+  return HLC_OK;
+}
+
+/* Counters, the sink's end, and every solver resource; returns the final status. */
+static int sim_finish(sim *s, int rc) {
+  hlc_sim_stats *st = s->st;
+  hlc_result_sink *sink = s->sink;
+  if (s->mem) {
+    add_counters(s->mem, st);
+    st->rhs_evals += s->fd_rhs_evals;
+  }
+  if (s->sink_open) {
+    int erc = sink->end(sink->ctx, s->d, rc);
+    if (erc != HLC_OK && rc == HLC_OK) {
+      snprintf(st->message, sizeof st->message, "cannot finish the result file");
+      rc = HLC_ERR_IO;
+    }
+  } else if (sink && sink->end) {
+    sink->end(sink->ctx, s->d, rc);
+  }
+  if (s->mem) CVodeFree(&s->mem);
+  if (s->LS) SUNLinSolFree(s->LS);
+  if (s->A) SUNMatDestroy(s->A);
+  if (s->y) N_VDestroy(s->y);
+  if (s->atol) N_VDestroy(s->atol);
+  if (s->ytmp) N_VDestroy(s->ytmp);
+  if (s->ftmp) N_VDestroy(s->ftmp);
+  if (s->ctx) SUNContext_Free(&s->ctx);
+  free(s->rootsfound);
+  s->rootsfound = NULL;
+  sim_free(s);
+  return rc;
+}
+
+static void sim_start(sim *s, hlc_data *d, const hlc_sim_options *opt, hlc_result_sink *sink,
+                      hlc_sim_stats *st) {
+  memset(s, 0, sizeof *s);
+  s->d = d;
+  s->m = d->model;
+  s->st = st;
+  s->sink = sink;
+  s->run = opt->run;
+  s->max_steps = opt->max_steps > 0 ? opt->max_steps : 100000;
+  s->max_iter = opt->max_event_iterations > 0 ? opt->max_event_iterations : 100;
+}
+
+int hlc_simulate(hlc_data *d, const hlc_sim_options *opt, hlc_result_sink *sink,
+                 hlc_sim_stats *st) {
+  const hlc_model *m = d->model;
+  hlc_sim_options defaults;
+  if (!opt) {
+    hlc_sim_options_default(m, &defaults);
+    opt = &defaults;
+  }
+  memset(st, 0, sizeof *st);
+  double wall0 = now_seconds();
+  st->linear_solver = "none";
+  if (hlc_model_validate(m, st->message, sizeof st->message) != HLC_OK) {
+    if (sink && sink->end) sink->end(sink->ctx, d, HLC_ERR_MODEL);
+    return HLC_ERR_MODEL;
+  }
+  if (check_run(&opt->run, st) != HLC_OK) return HLC_ERR_USAGE;
+
+  sim S;
+  sim *s = &S;
+  sim_start(s, d, opt, sink, st);
+  hlc_experiment run = s->run;
+  long nint;
+  int rc = sim_initialize(s);
+  if (rc < 0) rc = oom(s);
+  if (rc != HLC_OK) goto done;
 
   /* output grid: start + k*interval, and stop */
   double span = run.stop_time - run.start_time;
@@ -508,7 +819,7 @@ int hlc_simulate(hlc_data *d, const hlc_sim_options *opt, hlc_result_sink *sink,
   if (s->n == 0) {
     /* no states: evaluate on the grid only */
     for (long k = 1; k <= nint; k++) {
-      t = k == nint ? run.stop_time : run.start_time + (double)k * run.interval;
+      hlc_real t = k == nint ? run.stop_time : run.start_time + (double)k * run.interval;
       d->message[0] = '\0';
       if (outputs_at(s, t) != 0) {
         snprintf(st->message, sizeof st->message, "simulation failed at t = %.10g: %s", t,
@@ -517,270 +828,112 @@ int hlc_simulate(hlc_data *d, const hlc_sim_options *opt, hlc_result_sink *sink,
         rc = HLC_ERR_SIMULATION;
         goto done;
       }
-      if ((rc = emit(s, sink, st)) != HLC_OK) goto io_fail;
+      if (emit(s, sink, st) != HLC_OK) {
+        snprintf(st->message, sizeof st->message, "cannot write the result file");
+        rc = HLC_ERR_IO;
+        goto done;
+      }
     }
     st->t_end = run.stop_time;
     goto done;
   }
 
-  /* --- solver setup --- */
-  want = opt->linear_solver == HLC_LINSOL_AUTO
-                 ? (m->linear_solver == HLC_LS_SPARSE ? HLC_LINSOL_SPARSE : HLC_LINSOL_DENSE)
-                 : opt->linear_solver;
-#ifndef HLC_HAVE_KLU
-  if (want == HLC_LINSOL_SPARSE) {
-    hlc_log(d, HLC_LOG_WARNING, "this runtime was built without KLU: using the dense solver");
-    want = HLC_LINSOL_DENSE;
-  }
-#endif
-  s->sparse = want == HLC_LINSOL_SPARSE;
-  s->nominal = malloc(sizeof(hlc_real) * (size_t)s->n);
-  if (!s->nominal) goto oom;
-  for (int32_t i = 0; i < s->n; i++) {
-    hlc_real nom = m->state_nominal ? fabs(m->state_nominal[i]) : 1.0;
-    s->nominal[i] = nom > 0 && isfinite(nom) ? nom : 1.0;
-  }
-  /* pattern in use */
-  if (m->linear_solver == HLC_LS_SPARSE) {
-    s->nnz = m->jac_nnz;
-    s->model_jac_is_sparse = 1;
-  } else {
-    s->nnz = s->n * s->n; /* full pattern: CSC value order == column-major */
-    s->model_jac_is_sparse = 0;
-  }
-  if (s->sparse || s->model_jac_is_sparse) {
-    s->colptr = malloc(sizeof(int32_t) * ((size_t)s->n + 1));
-    s->rowind = malloc(sizeof(int32_t) * (size_t)(s->nnz > 0 ? s->nnz : 1));
-    if (!s->colptr || !s->rowind) goto oom;
-    if (m->linear_solver == HLC_LS_SPARSE) {
-      memcpy(s->colptr, m->jac_colptr, sizeof(int32_t) * ((size_t)s->n + 1));
-      memcpy(s->rowind, m->jac_rowind, sizeof(int32_t) * (size_t)s->nnz);
-    } else {
-      for (int32_t j = 0; j <= s->n; j++) s->colptr[j] = j * s->n;
-      for (int32_t q = 0; q < s->nnz; q++) s->rowind[q] = q % s->n;
-    }
-  }
+  rc = sim_setup_solver(s, opt);
+  if (rc < 0) rc = oom(s);
+  if (rc != HLC_OK) goto done;
 
-  if (HLC_SUN_CONTEXT_CREATE(&ctx) != 0) goto oom;
-  y = N_VMake_Serial(s->n, d->x, ctx);
-  atol = N_VNew_Serial(s->n, ctx);
-  if (!y || !atol) goto oom;
-  /* absolute tolerance: 10% of the relative one on the nominal scale (like DASSL in Dymola, whose
-   * results hlc is compared with, it keeps small signals -- a creeping gear -- accurate) */
-  for (int32_t i = 0; i < s->n; i++) NV_Ith_S(atol, i) = 0.1 * run.tolerance * s->nominal[i];
-  mem = CVodeCreate(CV_BDF, ctx);
-  if (!mem) goto oom;
-  HLC_SUN_ERRH_INSTALL(ctx, mem, hlc_cvode_errh, s);
-  f = CVodeInit(mem, cv_rhs, run.start_time, y);
-  if (f == CV_SUCCESS) f = CVodeSetUserData(mem, s);
-  if (f == CV_SUCCESS) f = CVodeSVtolerances(mem, run.tolerance, atol);
-  if (f == CV_SUCCESS) f = CVodeSetMaxNumSteps(mem, max_steps);
-  if (f == CV_SUCCESS) f = CVodeSetStopTime(mem, run.stop_time);
-  if (f != CV_SUCCESS) {
-    failure_message(s, st, f, run.start_time);
-    rc = HLC_ERR_SIMULATION;
-    goto done;
+  for (long k = 1; k <= nint; k++) {
+    hlc_real tout = k == nint ? run.stop_time : run.start_time + (double)k * run.interval;
+    if (tout > run.stop_time) tout = run.stop_time;
+    if ((rc = sim_step_to(s, tout)) != HLC_OK || st->terminated) goto done;
   }
-  if (s->sparse) {
-#ifdef HLC_HAVE_KLU
-    A = SUNSparseMatrix(s->n, s->n, s->nnz, CSC_MAT, ctx);
-    if (!A) goto oom;
-    load_pattern(s, A);
-    LS = SUNLinSol_KLU(y, A, ctx);
-    st->linear_solver = "klu";
-    if (!m->jacobian) {
-      s->ytmp = N_VNew_Serial(s->n, ctx);
-      s->ftmp = N_VNew_Serial(s->n, ctx);
-      if (!s->ytmp || !s->ftmp || build_groups(s) != 0) goto oom;
-      hlc_log(d, HLC_LOG_INFO, "sparse finite-difference Jacobian: %d column groups for %d states",
-              (int)s->ngroups, (int)s->n);
-    }
-#endif
-  } else {
-    A = SUNDenseMatrix(s->n, s->n, ctx);
-    if (!A) goto oom;
-    LS = SUNLinSol_Dense(y, A, ctx);
-    st->linear_solver = "dense";
-    if (m->jacobian && s->model_jac_is_sparse) {
-      s->jbuf = malloc(sizeof(hlc_real) * (size_t)s->nnz);
-      if (!s->jbuf) goto oom;
-    }
-  }
-  if (!LS) goto oom;
-  f = CVodeSetLinearSolver(mem, LS, A);
-  if (f == CV_SUCCESS && s->sparse) f = CVodeSetJacFn(mem, jac_sparse);
-  if (f == CV_SUCCESS && !s->sparse && m->jacobian) f = CVodeSetJacFn(mem, jac_dense);
-  if (f == CV_SUCCESS && m->n_zero_crossings > 0) {
-    f = CVodeRootInit(mem, m->n_zero_crossings, cv_roots);
-    rootsfound = calloc((size_t)m->n_zero_crossings, sizeof(int));
-    if (!rootsfound) goto oom;
-  }
-  if (f != CV_SUCCESS) {
-    failure_message(s, st, f, run.start_time);
-    rc = HLC_ERR_SIMULATION;
-    goto done;
-  }
+  rc = sim_terminal(s);
 
-  /* --- integration --- */
-  {
-    hlc_real t_event = next_time_event(s, t);
-    hlc_real last_event = -HUGE_VAL;
-    int burst = 0; /* consecutive events without time advancing: chattering */
-    for (long k = 1; k <= nint;) {
-      hlc_real tout = k == nint ? run.stop_time : run.start_time + (double)k * run.interval;
-      if (tout > run.stop_time) tout = run.stop_time;
-      d->message[0] = '\0';
-      s->sun_msg[0] = '\0';
-      f = CVodeSetStopTime(mem, t_event < run.stop_time ? t_event : run.stop_time);
-      if (f == CV_SUCCESS) f = CVode(mem, tout, y, &t, CV_NORMAL);
-      if (f < 0) {
-        sunrealtype tcur = t;
-        CVodeGetCurrentTime(mem, &tcur);
-        failure_message(s, st, f, tcur);
-        st->t_end = tcur;
-        /* last accepted solver state as a final row, so the result shows where it went wrong */
-        if (tcur > d->t && CVodeGetDky(mem, tcur, 0, y) == CV_SUCCESS) {
-          char keep[sizeof d->message];
-          memcpy(keep, d->message, sizeof keep);
-          if (outputs_at(s, tcur) == 0) emit(s, sink, st);
-          memcpy(d->message, keep, sizeof keep);
-        }
-        rc = HLC_ERR_SIMULATION;
-        goto done;
-      }
-      int time_event = t_event <= run.stop_time && t >= t_event - HLC_TIME_EPS(t_event);
-      if (f == CV_ROOT_RETURN || time_event) {
-        /* event: keep the left limits, iterate, then rows before and after, restart */
-        if (time_event && f != CV_ROOT_RETURN) t = t_event;
-        if (outputs_at(s, t) != 0) goto ev_fail;
-        keep_left(s);
-        if (f == CV_ROOT_RETURN) {
-          CVodeGetRootInfo(mem, rootsfound);
-          for (int32_t i = 0; i < m->n_zero_crossings; i++) /* the crossing decides */
-            if (rootsfound[i]) {
-              d->rel[i] = rootsfound[i] > 0 ? 1.0 : 0.0;
-              hlc_log(d, HLC_LOG_DEBUG, "state event t = %.12g: `%s` -> %g", (double)t,
-                      m->relations[i].label, (double)d->rel[i]);
-            }
-        }
-        d->sampling = time_event;
-        /* a silent event (below) does not count: clusters of crossings 1e-11 s apart in
-         * sliding elements are not chattering when none of them changes anything */
-        int burst_before = burst;
-        hlc_real last_before = last_event;
-        burst = t - last_event <= 1e-10 * fmax(1.0, fabs(t)) ? burst + 1 : 0;
-        last_event = t;
-        if (burst >= 100) {
-          chattering_report(s, st, t, rootsfound, f == CV_ROOT_RETURN);
-          rc = HLC_ERR_SIMULATION;
-          st->t_end = t;
-          goto done;
-        }
-        if (hlc_event_iteration(d, t, max_iter, st->message, sizeof st->message,
-                            &st->event_passes) != HLC_OK) {
-          rc = HLC_ERR_SIMULATION;
-          st->t_end = t;
-          goto done;
-        }
-        if (outputs_at(s, t) != 0) goto ev_fail;
-        if (!time_event && silent(s)) { /* nothing the solver sees changed: carry on */
-          st->silent_events++;
-          burst = burst_before;
-          last_event = last_before;
-          continue;
-        }
-        if ((rc = emit_left(s, sink, st)) != HLC_OK) goto ev_fail;
-        st->events++;
-        if (f == CV_ROOT_RETURN) st->state_events++;
-        else st->time_events++;
-        /* the right limits were computed for the silence check above */
-        if ((rc = emit(s, sink, st)) != HLC_OK || check_at(s, t) != 0) goto ev_fail;
-        if (d->terminate) goto terminated;
-        add_counters(mem, st); /* a restart zeroes CVODE's counters */
-        if ((f = CVodeReInit(mem, t, y)) != CV_SUCCESS) {
-          failure_message(s, st, f, t);
-          rc = HLC_ERR_SIMULATION;
-          goto done;
-        }
-        t_event = next_time_event(s, t);
-        if (t >= tout - HLC_TIME_EPS(tout)) k++; /* the event rows stand for this grid point */
-        continue;
-      }
-      if (outputs_at(s, t) != 0) {
-        snprintf(st->message, sizeof st->message, "simulation failed at t = %.10g: %s",
-                 (double)t, d->message);
-        rc = HLC_ERR_SIMULATION;
-        st->t_end = t;
-        goto done;
-      }
-      if ((rc = emit(s, sink, st)) != HLC_OK) goto io_fail;
-      if (check_at(s, t) != 0) { /* after the row: the result shows the failing values */
-        snprintf(st->message, sizeof st->message, "simulation failed at t = %.10g: %s",
-                 (double)t, d->message);
-        rc = HLC_ERR_SIMULATION;
-        st->t_end = t;
-        goto done;
-      }
-      k++;
-    }
-  }
-  st->t_end = t;
-  if (m->event_update) { /* terminal() holds in a last event iteration */
-    d->terminal = 1;
-    if (hlc_event_iteration(d, t, max_iter, st->message, sizeof st->message,
-                            &st->event_passes) != HLC_OK) {
-      rc = HLC_ERR_SIMULATION;
-      goto done;
-    }
-  }
-  goto done;
-
-terminated:
-  st->t_end = t;
-  st->terminated = 1;
-  snprintf(st->message, sizeof st->message, "terminate() at t = %.10g: %s", (double)t,
-           d->terminate_message);
-  goto done;
-ev_fail:
-  if (rc == HLC_OK) {
-    snprintf(st->message, sizeof st->message, "simulation failed at t = %.10g: event handling "
-             "failed: %s", (double)t, d->message[0] ? d->message : "(no message)");
-    rc = HLC_ERR_SIMULATION;
-  }
-  st->t_end = t;
-  goto done;
-io_fail:
-  snprintf(st->message, sizeof st->message, "cannot write the result file");
-  rc = HLC_ERR_IO;
-  goto done;
-oom:
-  snprintf(st->message, sizeof st->message, "out of memory setting up the solver for %d states",
-           (int)s->n);
-  rc = HLC_ERR_SIMULATION;
 done:
-  if (mem) {
-    add_counters(mem, st);
-    st->rhs_evals += s->fd_rhs_evals;
-  }
-  if (sink_open) {
-    int erc = sink->end(sink->ctx, d, rc);
-    if (erc != HLC_OK && rc == HLC_OK) {
-      snprintf(st->message, sizeof st->message, "cannot finish the result file");
-      rc = HLC_ERR_IO;
-    }
-  } else if (sink && sink->end) {
-    sink->end(sink->ctx, d, rc);
-  }
-  if (mem) CVodeFree(&mem);
-  if (LS) SUNLinSolFree(LS);
-  if (A) SUNMatDestroy(A);
-  if (y) N_VDestroy(y);
-  if (atol) N_VDestroy(atol);
-  if (s->ytmp) N_VDestroy(s->ytmp);
-  if (s->ftmp) N_VDestroy(s->ftmp);
-  if (ctx) SUNContext_Free(&ctx);
-  free(rootsfound);
-  sim_free(s);
+  rc = sim_finish(s, rc);
   st->wall_seconds = now_seconds() - wall0;
+  return rc;
+}
+
+/* ------------------------------------------------------------------------------------------ */
+/* stepper (co-simulation): the same initialization, integration and event handling           */
+/* ------------------------------------------------------------------------------------------ */
+
+int hlc_stepper_begin(hlc_data *d, const hlc_sim_options *opt, hlc_stepper **out,
+                      hlc_sim_stats *st) {
+  *out = NULL;
+  memset(st, 0, sizeof *st);
+  st->linear_solver = "none";
+  if (hlc_model_validate(d->model, st->message, sizeof st->message) != HLC_OK)
+    return HLC_ERR_MODEL;
+  if (check_run(&opt->run, st) != HLC_OK) return HLC_ERR_USAGE;
+  sim *s = malloc(sizeof *s);
+  if (!s) {
+    snprintf(st->message, sizeof st->message, "out of memory");
+    return HLC_ERR_SIMULATION;
+  }
+  sim_start(s, d, opt, NULL, st);
+  int rc = sim_initialize(s);
+  if (rc == HLC_OK && s->n == 0) {
+    snprintf(st->message, sizeof st->message, "the model has no states: nothing to integrate");
+    rc = HLC_ERR_MODEL;
+  }
+  if (rc == HLC_OK) rc = sim_setup_solver(s, opt);
+  if (rc < 0) rc = oom(s);
+  if (rc != HLC_OK) {
+    sim_finish(s, rc);
+    free(s);
+    return rc;
+  }
+  *out = s;
+  return HLC_OK;
+}
+
+int hlc_stepper_step_to(hlc_stepper *s, hlc_real tout) {
+  if (!(tout <= s->run.stop_time)) {
+    snprintf(s->st->message, sizeof s->st->message,
+             "step to t = %.17g is beyond the stop time %.17g", (double)tout,
+             (double)s->run.stop_time);
+    return HLC_ERR_USAGE;
+  }
+  if (s->st->terminated) return HLC_OK;
+  if (!(tout > s->t)) return HLC_OK;
+  return sim_step_to(s, tout);
+}
+
+hlc_real hlc_stepper_time(const hlc_stepper *s) { return s->t; }
+
+int hlc_stepper_restart(hlc_stepper *s) {
+  hlc_data *d = s->d;
+  hlc_sim_stats *st = s->st;
+  d->message[0] = '\0';
+  if (s->m->event_update) {
+    if (outputs_at(s, s->t) != 0) goto fail;
+    keep_left(s);
+    d->sampling = 0;
+    if (hlc_event_iteration(d, s->t, s->max_iter, st->message, sizeof st->message,
+                            &st->event_passes) != HLC_OK)
+      return HLC_ERR_SIMULATION;
+  }
+  if (outputs_at(s, s->t) != 0) goto fail;
+  add_counters(s->mem, st);
+  int f = CVodeReInit(s->mem, s->t, s->y);
+  if (f != CV_SUCCESS) {
+    failure_message(s, st, f, s->t);
+    return HLC_ERR_SIMULATION;
+  }
+  s->t_event = next_time_event(s, s->t);
+  return HLC_OK;
+fail:
+  snprintf(st->message, sizeof st->message, "evaluating the model at t = %.10g failed: %s",
+           (double)s->t, d->message[0] ? d->message : "(no message from the model)");
+  return HLC_ERR_SIMULATION;
+}
+
+int hlc_stepper_end(hlc_stepper *s, int terminal) {
+  int rc = HLC_OK;
+  if (terminal && !s->st->terminated) rc = sim_terminal(s);
+  rc = sim_finish(s, rc);
+  free(s);
   return rc;
 }
