@@ -95,9 +95,11 @@ def build_parser() -> argparse.ArgumentParser:
     explain.add_argument("code", help="e.g. E101")
 
     from hlc.campaign import cli as campaign_cli
+    from hlc.fmu import cli as fmu_cli
     from hlc.kpd import cli as kpd_cli
     kpd_cli.register(sub, common)
     campaign_cli.register(sub, common)
+    fmu_cli.register(sub, common)
     return p
 
 
@@ -226,6 +228,16 @@ def _kpd(args: argparse.Namespace) -> tuple[int, list[Diagnostic]]:
     return kpd_cli.run(args), []
 
 
+def _fmu(args: argparse.Namespace) -> tuple[int, list[Diagnostic]]:
+    from hlc.fmu import cli as fmu_cli
+    if not args.file.is_file():
+        raise _UsageError(f"hlc fmu: {args.file}: no such file")
+    try:
+        return fmu_cli.run(args), []
+    except fmu_cli.UsageError as exc:
+        raise _UsageError(str(exc)) from None
+
+
 def _campaign(args: argparse.Namespace) -> tuple[int, list[Diagnostic]]:
     from hlc.campaign import cli as campaign_cli
     return campaign_cli.run(args), []
@@ -233,7 +245,7 @@ def _campaign(args: argparse.Namespace) -> tuple[int, list[Diagnostic]]:
 
 COMMANDS: dict[str, Callable[[argparse.Namespace], tuple[int, list[Diagnostic]]]] = {
     "check": _check, "emit": _emit, "explain": _explain, "build": _build, "simulate": _simulate,
-    "doc": _doc, "kpd": _kpd, "campaign": _campaign,
+    "doc": _doc, "kpd": _kpd, "campaign": _campaign, "fmu": _fmu,
 }
 
 

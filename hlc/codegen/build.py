@@ -277,3 +277,76 @@ def build_files(files: dict[str, str], *, target: str = "exe", toolchain: Toolch
         text = "\n".join(log)
         entry.mark_ready(text)
         return BuildResult(key, entry.path, exe, so, False, time.monotonic() - t0, text)
+
+
+# ------------------------------------------------------------------------------------------
+# FMU binary (hlc/fmu): the model, the runtime and the FMI wrapper in one shared object
+# ------------------------------------------------------------------------------------------
+
+
+def _fmi_sources(tc: Toolchain, fmi: int) -> list[Path]:
+    return [tc.runtime / "fmi" / "fmu_core.c", tc.runtime / "fmi" / f"fmi{fmi}.c"]
+
+
+def build_fmu_binary(files: dict[str, str], identifier: str, *, fmi: int, cs: bool, me: bool,
+                     toolchain: Toolchain | None = None, extra_cflags: tuple[str, ...] = (),
+                     cache_root: Path | None = None) -> Path:
+    """Compile generated `files` (the model's C plus hlc/fmu's fmu_info.c) with the FMI `fmi`
+    (2 or 3) wrapper into ``<identifier>.so`` (cached; returns its path in the cache).
+
+    The runtime is whole-archived and SUNDIALS/KLU linked statically with their symbols hidden
+    (`shared_ldflags`); a version script exports the fmi2*/fmi3* functions only, so two FMUs
+    (or another SUNDIALS) in one process never bind to each other's symbols.
+    """
+    if not identifier.isidentifier() or not identifier.isascii():
+        raise ValueError(f"bad model identifier {identifier!r}")
+    tc = toolchain or find_toolchain()
+    if cache_root is not None:  # the compiler runs in the entry's folder: absolute paths
+        cache_root = Path(cache_root).resolve()
+    lib, _ = runtime_library(tc, extra_cflags=extra_cflags, cache_root=cache_root)
+    fmi_dir = tc.runtime / "fmi"
+    mflags = tc.model_flags(extra_cflags) + [f"-I{fmi_dir}"]  # fmu_info.c: fmu_core.h
+    wflags = tc.runtime_flags(extra_cflags) + [f"-I{fmi_dir}", f"-I{fmi_dir / 'include' / f'fmi{fmi}'}"]
+    wflags += [f for f, on in (("-DHLC_FMU_CS=1", cs), ("-DHLC_FMU_ME=1", me)) if on]
+    link = tc.link_libs()
+    shared_ld = list(tc.sundials.get("shared_ldflags", []))
+    wrapper = _fmi_sources(tc, fmi)
+    parts: list[bytes | str] = ["fmu", hlc.__version__, identifier, str(fmi), str(lib),
+                                " ".join(mflags), " ".join(wflags), " ".join(COLD_CFLAGS),
+                                " ".join(link + shared_ld)]
+    parts += _runtime_signature(tc, "exe", extra_cflags)
+    for path in [*wrapper, fmi_dir / "fmu_core.h", *sorted((fmi_dir / "include").rglob("*.h"))]:
+        parts += [path.name, path.read_bytes()]
+    for name in sorted(files):
+        parts += [name, files[name]]
+    key = digest(parts)
+    with locked_entry(key, root=cache_root) as entry:
+        so = entry.path / f"{identifier}.so"
+        if entry.hit:
+            return so
+        log: list[str] = []
+        work = entry.path / "src"
+        shutil.rmtree(work, ignore_errors=True)
+        work.mkdir()
+        try:
+            srcs = sorted(files, key=lambda n: (-len(files[n]), n))
+            for name in srcs:
+                (work / name).write_text(files[name])
+            objs = [work / (Path(n).stem + ".o") for n in srcs]
+            wobjs = [work / ("hlcfmi_" + p.stem + ".o") for p in wrapper]
+            jobs = [[tc.cc, *mflags, *file_cflags(files[n]), "-c", n, "-o", o.name]
+                    for n, o in zip(srcs, objs)]
+            jobs += [[tc.cc, *wflags, "-c", str(p), "-o", o.name] for p, o in zip(wrapper, wobjs)]
+            _parallel(jobs, work, log)
+            script = work / "exports.map"
+            script.write_text(f"{{ global: fmi{fmi}*; local: *; }};\n")
+            _run([tc.cc, "-shared", *map(str, objs + wobjs), "-Wl,--whole-archive", str(lib),
+                  "-Wl,--no-whole-archive", *shared_ld, *link, "-Wl,--no-undefined",
+                  f"-Wl,--version-script={script}", "-o", str(so)], work, log)
+        except _Failure as exc:
+            entry.mark_failed("\n".join(log))
+            what = "the FMU's C code" if "-c" in exc.cmd else "linking the FMU"
+            raise _compile_error(what, exc, entry.failed) from None
+        shutil.rmtree(work, ignore_errors=True)
+        entry.mark_ready("\n".join(log))
+        return so

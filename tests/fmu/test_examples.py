@@ -1,0 +1,110 @@
+"""Every example as an FMU: FMPy's validator accepts them (FMI 2.0 co-simulation + model
+exchange, FMI 3.0 co-simulation), and FMPy's simulations of CoupledClutches and the wing line
+match the standalone executable within 1e-4 of each signal's range, events included."""
+
+from __future__ import annotations
+
+import subprocess
+import zipfile
+
+import numpy as np
+import pytest
+from fmpy import read_model_description, simulate_fmu
+from fmpy.validation import validate_fmu
+
+from fmu.conftest import ROOT
+from fmu.fmutools import event_times, run_exe, worst_mismatch
+
+EXAMPLES = sorted((ROOT / "examples" / "msl").glob("*.hlm")) + [ROOT / "examples" / "wing_line.hlm"]
+CLUTCHES = ROOT / "examples" / "msl" / "CoupledClutches.hlm"
+WING = ROOT / "examples" / "wing_line.hlm"
+
+
+@pytest.mark.parametrize("fmi,kind", [(2, "both"), (3, "cs")])
+@pytest.mark.parametrize("path", EXAMPLES, ids=lambda p: p.stem)
+def test_validator_accepts_every_example(fmu, path, fmi, kind):
+    fmu_path = fmu(path, fmi, kind)
+    assert validate_fmu(str(fmu_path)) == []
+    md = read_model_description(str(fmu_path))
+    assert (md.coSimulation is not None) and ((md.modelExchange is not None) == (kind == "both"))
+    platform = "linux64" if fmi == 2 else "x86_64-linux"
+    with zipfile.ZipFile(fmu_path) as zf:
+        assert f"binaries/{platform}/{md.coSimulation.modelIdentifier}.so" in zf.namelist()
+
+
+def test_binary_is_self_contained(fmu, tmp_path):
+    """Only libc and libm at run time (SUNDIALS is linked in), only the FMI API exported."""
+    with zipfile.ZipFile(fmu(CLUTCHES, 2, "both")) as zf:
+        so = zf.extract("binaries/linux64/CoupledClutches.so", tmp_path)
+    needed = subprocess.run(["readelf", "-d", so], capture_output=True, text=True).stdout
+    libs = sorted(line.split("[")[1].rstrip("]") for line in needed.splitlines()
+                  if "(NEEDED)" in line)
+    assert set(libs) <= {"libc.so.6", "libm.so.6"}, libs
+    symbols = subprocess.run(["nm", "-D", "--defined-only", so], capture_output=True,
+                             text=True).stdout.split("\n")
+    exported = [ln.split()[-1] for ln in symbols if ln.strip()]
+    assert exported and all(s.startswith("fmi2") for s in exported), exported[:5]
+    assert "fmi2DoStep" in exported and "fmi2NewDiscreteStates" in exported
+
+
+def _outputs(path) -> list[str]:
+    md = read_model_description(str(path))
+    return [v.name for v in md.modelVariables if v.causality in ("local", "output")
+            and v.variability in ("continuous", "discrete")]
+
+
+@pytest.mark.parametrize("fmi,kind", [(2, "CoSimulation"), (3, "CoSimulation"),
+                                      (2, "ModelExchange")])
+def test_coupled_clutches_matches_the_executable(fmu, exe, tmp_path, fmi, kind):
+    ref = run_exe(exe(CLUTCHES), tmp_path / "ref.csv")  # annotation: 1.5 s, interval 1 ms
+    path = fmu(CLUTCHES, fmi, "both" if fmi == 2 else "cs")
+    names = _outputs(path)
+    # model exchange: FMPy's CVODE with atol = rtol * nominal; 1e-7 matches the executable's
+    # absolute tolerance (0.1 * 1e-6 * nominal)
+    res = simulate_fmu(str(path), fmi_type=kind, output=names, output_interval=0.001,
+                       relative_tolerance=1e-7 if kind == "ModelExchange" else None)
+    assert res["time"][-1] == pytest.approx(1.5)
+    me = kind == "ModelExchange"  # (its event times are compared below)
+    err, name, at = worst_mismatch(ref, res, names, skip_events=1e-4 if me else 0.0)
+    assert err < 1e-4, f"{name} at t = {at}: {err:.2e} of its range"
+    ref_events = event_times(ref["time"])
+    assert len(ref_events) >= 8  # the clutches engage and stick, the drive switches
+    if kind == "ModelExchange":  # FMPy records the events: the same ones, at the same times
+        events = event_times(res["time"])
+        assert len(events) == len(ref_events)
+        assert np.max(np.abs(events - ref_events)) < 1e-4
+    else:  # events inside the steps: after each, the clutch modes agree at the next point
+        modes = [n for n in names if n.endswith(".mode")]
+        assert modes and worst_mismatch(ref, res, modes)[0] == 0.0
+
+
+@pytest.mark.parametrize("fmi", [2, 3])
+def test_wing_line_cosimulation_matches_the_executable(fmu, exe, tmp_path, fmi):
+    stop = 1.0 if fmi == 2 else 0.5
+    ref = run_exe(exe(WING), tmp_path / "ref.csv", "--stop-time", str(stop))
+    path = fmu(WING, fmi, "both" if fmi == 2 else "cs")
+    names = _outputs(path)
+    res = simulate_fmu(str(path), stop_time=stop, output=names, output_interval=0.01)
+    err, name, at = worst_mismatch(ref, res, names)
+    assert err < 1e-4, f"{name} at t = {at}: {err:.2e} of its range"
+    assert len(event_times(ref["time"])) > 100  # the command step, then stick-slip
+
+
+def test_wing_line_model_exchange_matches_the_executable(fmu, exe, tmp_path):
+    """FMPy integrates the model-exchange FMU with its own CVODE (other step sizes): the
+    stick-slip phase after 0.214 s has hundreds of events whose exact times depend on the
+    integrator, so there only the states (integrals) are compared; every signal before it."""
+    ref = run_exe(exe(WING), tmp_path / "ref.csv", "--stop-time", "0.5")
+    path = fmu(WING, 2, "both")
+    md = read_model_description(str(path))
+    states = [v.derivative.name for v in md.modelVariables if v.derivative is not None]
+    names = _outputs(path)
+    res = simulate_fmu(str(path), fmi_type="ModelExchange", stop_time=0.5, output=names,
+                       output_interval=0.01, relative_tolerance=1e-7)
+    err, name, at = worst_mismatch(ref, res, names, t_max=0.214)
+    assert err < 1e-4, f"{name} at t = {at}: {err:.2e} of its range"
+    err, name, at = worst_mismatch(ref, res, states)
+    assert err < 1e-4, f"state {name} at t = {at}: {err:.2e} of its range"
+    ref_events, events = event_times(ref["time"]), event_times(res["time"])
+    assert ref_events[0] == pytest.approx(0.2) and events[0] == pytest.approx(0.2)
+    assert np.max(np.abs(events[:6] - ref_events[:6])) < 1e-5  # the first slips
