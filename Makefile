@@ -9,7 +9,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.bootstrap.stamp
 PYTEST_ARGS ?=
-DEMO ?= $(VENV)/bin/hlc campaign run examples/campaigns/wing_line.toml -o out/wing_line.campaign
+DEMO ?= $(VENV)/bin/hlc campaign run examples/campaigns/seed.toml -o out/seed.campaign
 
 .PHONY: all bootstrap test demo sundials bench-sundials clean distclean
 

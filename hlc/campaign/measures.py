@@ -1,8 +1,10 @@
 """Figures and requirement checks of a case, computed from its result CSV.
 
 A measure takes one recorded signal over an optional time window [after, before] and reduces
-it with a statistic (max, min, max_abs, mean, mean_abs, final, initial, std, range, or
-first_time: the first time the signal is nonzero, e.g. a monitor's trip). A check compares
+it with a statistic (max, min, max_abs, mean, mean_abs, final, initial, std, range, ripple:
+the RMS deviation from the signal's straight-line trend over the window, i.e. how much it
+oscillates about a slowly varying level, or first_time: the first time the signal is nonzero,
+e.g. a monitor's trip). A check compares
 that value with its limit (`op` one of <= < >= > ==); a check whose value cannot be computed
 (a missing signal, an empty window, a signal that never becomes nonzero) fails.
 """
@@ -28,6 +30,8 @@ def statistic(t: np.ndarray, y: np.ndarray, stat: str) -> float | None:
     if stat == "first_time":
         hits = np.nonzero(y != 0)[0]
         return float(t[hits[0]]) if len(hits) else None
+    if stat == "ripple":
+        return _ripple(t, y)
     if stat in ("mean", "mean_abs"):  # time-weighted (trapezoid): event rows do not count twice
         v = np.abs(y) if stat == "mean_abs" else y
         span = t[-1] - t[0]
@@ -36,6 +40,17 @@ def statistic(t: np.ndarray, y: np.ndarray, stat: str) -> float | None:
           "final": lambda v: v[-1], "initial": lambda v: v[0], "std": np.std,
           "range": np.ptp}[stat]
     return float(fn(y))
+
+
+def _ripple(t: np.ndarray, y: np.ndarray) -> float | None:
+    """RMS of y minus its least-squares line in t, time-weighted (event rows count once)."""
+    t_unique, first = np.unique(t, return_index=True)  # an event's left limit
+    if len(t_unique) < 3:
+        return None
+    y_unique = y[first]
+    slope, offset = np.polyfit(t_unique, y_unique, 1)
+    residual = y_unique - (slope * t_unique + offset)
+    return float(np.sqrt(np.trapezoid(residual**2, t_unique) / (t_unique[-1] - t_unique[0])))
 
 
 def measure(names: list[str], data: np.ndarray, m: dict[str, Any]) -> float | None:

@@ -21,7 +21,7 @@ import tomli_w
 FORMAT = "hlc-model-input/1"
 VALUE_TYPES = ("nominal", "min", "max", "worst")
 STATS = ("max", "min", "max_abs", "mean", "mean_abs", "final", "initial", "std", "range",
-         "first_time")
+         "ripple", "first_time")
 OPS = ("<=", "<", ">=", ">", "==")
 FAULT_KINDS = ("disconnection", "jam")
 
