@@ -9,12 +9,14 @@ archive is deterministic (sorted entries, fixed dates, no generation date in the
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import re
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
+from hlc.driver import Artifacts
 from hlc.codegen import generate
 from hlc.codegen.build import RUNTIME, Toolchain, build_fmu_binary, find_toolchain
 from hlc.codegen.literals import c_int, c_string
@@ -140,8 +142,18 @@ def export(path: str | Path, model: str | None = None, lib_dirs: list[Path] | No
     """`hlc fmu FILE`: the pipeline up to the plan, then `export_plan`."""
     from hlc.driver import plan_model
     _check_options(fmi, kind)  # before the (possibly long) pipeline
-    art = plan_model(path, model, lib_dirs)
-    assert art.plan is not None
-    out = output or Path(f"{model_identifier(art.plan.name)}.fmu")
-    return export_plan(art.plan, Interface.of(art.flat), out, fmi=fmi, kind=kind,
-                       toolchain=toolchain, cache_root=cache_root)
+    plan, iface = fmu_plan(plan_model(path, model, lib_dirs))
+    out = output or Path(f"{model_identifier(plan.name)}.fmu")
+    return export_plan(plan, iface, out, fmi=fmi, kind=kind, toolchain=toolchain,
+                       cache_root=cache_root)
+
+
+def fmu_plan(art: Artifacts) -> tuple[SimPlan, Interface]:
+    """The plan with the model's description (the class comment: the plan leaves it empty)
+    and the interface from the flat model."""
+    plan = art.plan
+    assert plan is not None
+    comment = art.model.defn.comment if art.model.defn is not None else ""
+    if not plan.description and comment:
+        plan = dataclasses.replace(plan, description=comment)
+    return plan, Interface.of(art.flat)

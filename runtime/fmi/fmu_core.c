@@ -342,7 +342,7 @@ static const char *vr_name(const ref *r) {
   return r->kind == VR_TIME ? "time" : (r->info ? r->info->name : "a derivative");
 }
 
-static const char *const TYPE_NAMES[] = {"Real", "Integer", "Boolean"};
+static const char *const TYPE_NAMES[] = {"a Real", "an Integer", "a Boolean"};
 
 static double raw_value(const hlc_fmu *f, const ref *r) {
   const hlc_data *d = f->d;
@@ -390,7 +390,7 @@ int hlc_fmu_get(hlc_fmu *f, const char *func, int type, const uint32_t *vr, size
       return hlc_fmu_error(f, func, "value reference %u does not exist (0 .. %d)", vr[i],
                            (int)f->n_vr - 1);
     if (r.type != type)
-      return hlc_fmu_error(f, func, "value reference %u (%s) is a %s, not a %s", vr[i],
+      return hlc_fmu_error(f, func, "value reference %u (%s) is %s, not %s", vr[i],
                            vr_name(&r), TYPE_NAMES[r.type], TYPE_NAMES[type]);
   }
   if (f->state == FMU_INIT && (rc = ensure_initialized(f, func)) != HLC_FMU_OK) return rc;
@@ -414,7 +414,7 @@ int hlc_fmu_set(hlc_fmu *f, const char *func, int type, const uint32_t *vr, size
                            (int)f->n_vr - 1);
     const char *name = vr_name(&r);
     if (r.type != type)
-      return hlc_fmu_error(f, func, "value reference %u (%s) is a %s, not a %s", vr[i], name,
+      return hlc_fmu_error(f, func, "value reference %u (%s) is %s, not %s", vr[i], name,
                            TYPE_NAMES[r.type], TYPE_NAMES[type]);
     if (r.alias)
       return hlc_fmu_error(f, func, "%s (value reference %u) is an alias and cannot be set",

@@ -31,8 +31,7 @@ def fmu(toolchain, tmp_path_factory) -> Callable[..., Path]:
     """fmu(model_path, fmi=2, kind="both") -> the .fmu, built once per session (one plan per
     model, shared by its FMI 2 and FMI 3 exports)."""
     from hlc.driver import plan_model
-    from hlc.fmu.package import export_plan
-    from hlc.fmu.variables import Interface
+    from hlc.fmu.package import export_plan, fmu_plan
     folder = tmp_path_factory.mktemp("fmus")
     plans: dict[Path, tuple] = {}
     built: dict[tuple, Path] = {}
@@ -41,8 +40,7 @@ def fmu(toolchain, tmp_path_factory) -> Callable[..., Path]:
         key = (path, fmi, kind)
         if key not in built:
             if path not in plans:
-                art = plan_model(path)
-                plans[path] = (art.plan, Interface.of(art.flat))
+                plans[path] = fmu_plan(plan_model(path))
             plan, iface = plans[path]
             out = folder / f"{path.stem}_fmi{fmi}_{kind}.fmu"
             built[key] = export_plan(plan, iface, out, fmi=fmi, kind=kind,
