@@ -21,9 +21,10 @@ import tomli_w
 FORMAT = "hlc-model-input/1"
 VALUE_TYPES = ("nominal", "min", "max", "worst")
 STATS = ("max", "min", "max_abs", "mean", "mean_abs", "final", "initial", "std", "range",
-         "ripple", "first_time")
+         "ripple", "first_time", "last_time")
 OPS = ("<=", "<", ">=", ">", "==")
 FAULT_KINDS = ("disconnection", "jam")
+ARTIFACTS = ("executable", "fmu")  # [build] artifact: run the cases, or write an FMU of each
 
 
 class CampaignError(Exception):
@@ -100,6 +101,8 @@ class ModelInput:
     interface: dict[str, Any]
     procedures: list[Procedure]
     plots: list[dict[str, Any]] = field(default_factory=list)
+    # [build]: {"artifact": "executable"} or {"artifact": "fmu", "fmi": 2|3, "kind": ...}
+    build: dict[str, Any] = field(default_factory=lambda: {"artifact": "executable"})
 
 
 # ---- reading ---------------------------------------------------------------------------------
@@ -266,7 +269,32 @@ class _Reader:
             model=self.string(camp, "model", "campaign", required=False),
             kpd_source=source, kpd_revision=revision, allow_extrapolation=extrapolate,
             equipment=equipment, interface=interface, procedures=procedures,
-            plots=[self.table(p, f"report.plot[{k}]") for k, p in enumerate(plots)])
+            plots=[self.table(p, f"report.plot[{k}]") for k, p in enumerate(plots)],
+            build=self.build(self.table(data.get("build", {}), "build")))
+
+    def build(self, b: dict[str, Any]) -> dict[str, Any]:
+        """[build] artifact = "executable" (run the cases) or "fmu" (with fmi = 2|3 and
+        kind = "cs"|"me"|"both": write an FMU of each case instead, docs/fmu.md)."""
+        extra = set(b) - {"artifact", "fmi", "kind"}
+        if extra:
+            raise self.fail(f"build.{sorted(extra)[0]}", "unknown key")
+        artifact = self.string(b, "artifact", "build", "executable")
+        if artifact not in ARTIFACTS:
+            raise self.fail("build.artifact", f"unknown artifact '{artifact}' (use "
+                            f"{' or '.join(ARTIFACTS)})", f'"{artifact}"')
+        if artifact == "executable":
+            if "fmi" in b or "kind" in b:
+                raise self.fail("build.fmi" if "fmi" in b else "build.kind",
+                                'goes with artifact = "fmu"')
+            return {"artifact": artifact}
+        fmi = b.get("fmi", 2)
+        if isinstance(fmi, bool) or fmi not in (2, 3):
+            raise self.fail("build.fmi", f"expected 2 or 3, got {_kind(fmi)}")
+        kind = self.string(b, "kind", "build", "cs")
+        if kind not in ("cs", "me", "both") or (fmi == 3 and kind != "cs"):
+            raise self.fail("build.kind", f"'{kind}' is not cs, me or both" if fmi == 2 else
+                            "FMI 3 FMUs are co-simulation only (kind = \"cs\")", f'"{kind}"')
+        return {"artifact": artifact, "fmi": int(fmi), "kind": kind}
 
     def procedure(self, p: dict[str, Any], defaults: dict[str, Any], k: int) -> Procedure:
         where = f"procedure[{k}]"

@@ -125,7 +125,11 @@ def run_campaign(path: Path, out: Path | None = None, *, jobs: int = 0,
         manifest["cases"][name]["kept"] = True
     write_json(folder / "manifest.json", manifest)
     t1 = time.monotonic()
-    _execute(folder, manifest, pending, jobs, scheduler, progress)
+    if mi.build["artifact"] == "fmu":  # an FMU of every case instead of running it
+        from hlc.fmu.campaign import write_case_fmus
+        write_case_fmus(folder, mi, manifest, [c for c in cases if c.name in pending])
+    else:
+        _execute(folder, manifest, pending, jobs, scheduler, progress)
     manifest["timings"]["run_s"] = round(time.monotonic() - t1, 3)
     manifest["timings"]["total_s"] = round(time.monotonic() - t0, 3)
     manifest["complete"] = all(c["status"] in ("ok", "failed")

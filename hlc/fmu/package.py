@@ -157,3 +157,42 @@ def fmu_plan(art: Artifacts) -> tuple[SimPlan, Interface]:
     if not plan.description and comment:
         plan = dataclasses.replace(plan, description=comment)
     return plan, Interface.of(art.flat)
+
+
+def with_parameters(base: Path, output: Path, params: dict[str, float],
+                    experiment: Experiment | None = None) -> Path:
+    """A copy of the FMU `base` whose parameters default to `params` (a test case): the
+    binary reads them from resources/parameters.json at instantiation, and the start values
+    (and the default experiment) in modelDescription.xml say the same.  Unknown or
+    non-settable names raise ValueError."""
+    import json
+    import xml.etree.ElementTree as ET
+    with zipfile.ZipFile(base) as zf:
+        entries = {n: zf.read(n) for n in zf.namelist()}
+    root = ET.fromstring(entries["modelDescription.xml"])
+    fmi2 = root.get("fmiVersion") == "2.0"
+    settable: dict[str, ET.Element] = {}
+    for var in root.find("ModelVariables") or []:
+        if var.get("causality") not in ("parameter", "input"):
+            continue
+        settable[var.get("name", "")] = var[0] if fmi2 else var
+    for name, value in params.items():
+        if name not in settable:
+            raise ValueError(f"`{name}` is not a parameter or input of the FMU")
+        el = settable[name]
+        el.set("start", {"Boolean": "true" if value else "false"}.get(
+            el.tag, str(int(value)) if el.tag in ("Integer", "Int32") else repr(float(value))))
+    if experiment is not None:
+        exp = root.find("DefaultExperiment")
+        assert exp is not None
+        for key, value in (("startTime", experiment.start), ("stopTime", experiment.stop),
+                           ("tolerance", experiment.tolerance), ("stepSize", experiment.step)):
+            exp.set(key, repr(float(value)))
+    ET.indent(root, "  ")
+    text = ET.tostring(root, encoding="unicode")
+    entries["modelDescription.xml"] = ('<?xml version="1.0" encoding="UTF-8"?>\n' + text
+                                       + "\n").encode("utf-8")
+    entries["resources/parameters.json"] = (json.dumps(dict(sorted(params.items())), indent=1)
+                                            + "\n").encode()
+    _zip(output, entries)
+    return output

@@ -53,7 +53,6 @@ fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t n,
 fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid,
                               fmi2String resources, const fmi2CallbackFunctions *cb,
                               fmi2Boolean visible, fmi2Boolean loggingOn) {
-  (void)resources;
   (void)visible;
   if (!cb) return NULL;
   env2 *e = calloc(1, sizeof *e);
@@ -84,8 +83,10 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid,
     return NULL;
   }
 #endif
+  char dir[4096];
+  int have_dir = resources && hlc_fmu_uri_path(resources, dir, sizeof dir) == 0;
   hlc_fmu *f = hlc_fmu_new(name, guid, type == fmi2CoSimulation, loggingOn != fmi2False,
-                           logger2, e);
+                           logger2, e, have_dir ? dir : NULL);
   if (!f) free(e);
   return f;
 }

@@ -65,7 +65,7 @@ fmi3Instance fmi3InstantiateCoSimulation(
     const fmi3ValueReference requiredIntermediateVariables[],
     size_t nRequiredIntermediateVariables, fmi3InstanceEnvironment instanceEnvironment,
     fmi3LogMessageCallback logMessage, fmi3IntermediateUpdateCallback intermediateUpdate) {
-  (void)resourcePath; (void)visible; (void)earlyReturnAllowed;
+  (void)visible; (void)earlyReturnAllowed;
   (void)requiredIntermediateVariables; (void)intermediateUpdate;
   if (eventModeUsed) {
     refuse(instanceEnvironment, logMessage, "fmi3InstantiateCoSimulation: this FMU has no "
@@ -81,7 +81,7 @@ fmi3Instance fmi3InstantiateCoSimulation(
   if (!e) return NULL;
   e->env = instanceEnvironment;
   e->log = logMessage;
-  hlc_fmu *f = hlc_fmu_new(name, token, 1, loggingOn, logger3, e);
+  hlc_fmu *f = hlc_fmu_new(name, token, 1, loggingOn, logger3, e, resourcePath);
   if (!f) free(e);
   return f;
 }

@@ -5,8 +5,10 @@
  * HLC_FMU_ERROR; nothing here aborts or reads past a caller's array bounds it was told.
  */
 #define _POSIX_C_SOURCE 200809L
+#include <ctype.h>
 #include <math.h>
 #include <stdarg.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -45,6 +47,7 @@ int hlc_fmu_error(hlc_fmu *f, const char *func, const char *fmt, ...) {
 }
 
 int hlc_fmu_allowed(hlc_fmu *f, const char *func, unsigned states) {
+  if (!f->d) return hlc_fmu_error(f, func, "the instance is unusable after a failed reset");
   if (states & (1u << f->state)) return HLC_FMU_OK;
   return hlc_fmu_error(f, func, "not allowed in %s", STATE_NAMES[f->state]);
 }
@@ -68,9 +71,18 @@ static void runtime_log(void *user, int level, const char *message) {
 /* instances                                                                                   */
 /* ------------------------------------------------------------------------------------------ */
 
+/* A fresh hlc_data with the defaults (and the case's parameters.json); -1: out of memory,
+ * -2: a bad parameter file (logged). */
 static int new_data(hlc_fmu *f) {
   f->d = hlc_data_new(f->m);
   if (!f->d) return -1;
+  if (f->params_file) {
+    char err[1024];
+    if (hlc_params_load_json(f->d, f->params_file, err, sizeof err) != HLC_OK) {
+      hlc_fmu_error(f, "instantiate", "%s", err);
+      return -2;
+    }
+  }
   f->d->user = f;
   f->d->log = runtime_log;
   f->d->left_x = f->left;
@@ -86,8 +98,46 @@ static int new_data(hlc_fmu *f) {
   return 0;
 }
 
+int hlc_fmu_uri_path(const char *uri, char *out, size_t len) {
+  const char *p = uri;
+  if (strncmp(p, "file://localhost/", 17) == 0) p += 16;
+  else if (strncmp(p, "file:///", 8) == 0) p += 7;
+  else if (strncmp(p, "file:/", 6) == 0) p += 5;
+  else return -1;
+  size_t n = 0;
+  for (; *p; p++) {
+    int c = (unsigned char)*p;
+    if (c == '%' && isxdigit((unsigned char)p[1]) && isxdigit((unsigned char)p[2])) {
+      char hex[3] = {p[1], p[2], 0};
+      c = (int)strtol(hex, NULL, 16);
+      p += 2;
+    }
+    if (n + 1 >= len) return -1;
+    out[n++] = (char)c;
+  }
+  out[n] = '\0';
+  return 0;
+}
+
+/* resources/parameters.json if it exists (malloc'ed path), else NULL. */
+static char *params_file(const char *resources) {
+  if (!resources || !resources[0]) return NULL;
+  size_t n = strlen(resources);
+  char *path = malloc(n + 32);
+  if (!path) return NULL;
+  snprintf(path, n + 32, "%s%sparameters.json", resources,
+           resources[n - 1] == '/' ? "" : "/");
+  FILE *fp = fopen(path, "rb");
+  if (!fp) {
+    free(path);
+    return NULL;
+  }
+  fclose(fp);
+  return path;
+}
+
 hlc_fmu *hlc_fmu_new(const char *name, const char *token, int cs, int logging,
-                     hlc_fmu_logger log, void *env) {
+                     hlc_fmu_logger log, void *env, const char *resources) {
   hlc_fmu tmp;
   memset(&tmp, 0, sizeof tmp);
   tmp.log = log;
@@ -121,8 +171,10 @@ hlc_fmu *hlc_fmu_new(const char *name, const char *token, int cs, int logging,
   f->left = calloc((size_t)m->n_states + (size_t)m->n_reals + 1, sizeof(hlc_real));
   f->is_input = calloc((size_t)m->n_params + 1, 1);
   f->is_constant = calloc((size_t)m->n_params + 1, 1);
-  if (!f->name || !f->left || !f->is_input || !f->is_constant || new_data(f) != 0) {
-    hlc_fmu_error(&tmp, "instantiate", "out of memory");
+  f->params_file = params_file(resources);
+  int rc = -1;
+  if (!f->name || !f->left || !f->is_input || !f->is_constant || (rc = new_data(f)) != 0) {
+    if (rc == -1) hlc_fmu_error(&tmp, "instantiate", "out of memory");
     hlc_fmu_free(f);
     return NULL;
   }
@@ -144,6 +196,7 @@ void hlc_fmu_free(hlc_fmu *f) {
   free(f->left);
   free(f->is_input);
   free(f->is_constant);
+  free(f->params_file);
   free(f->name);
   free(f);
 }
@@ -152,10 +205,12 @@ int hlc_fmu_reset(hlc_fmu *f) {
   if (f->stepper) hlc_stepper_end(f->stepper, 0);
   f->stepper = NULL;
   hlc_data_free(f->d);
-  if (new_data(f) != 0) {
+  int rc = new_data(f);
+  if (rc != 0) {
+    if (f->d) hlc_data_free(f->d);
     f->d = NULL;
     f->state = FMU_ERROR;
-    return hlc_fmu_error(f, "reset", "out of memory");
+    return rc == -1 ? hlc_fmu_error(f, "reset", "out of memory") : HLC_FMU_ERROR;
   }
   return HLC_FMU_OK;
 }
@@ -375,6 +430,9 @@ static int ensure_outputs(hlc_fmu *f, const char *func) {
   return HLC_FMU_OK;
 }
 
+#define ANY_BUT_INSTANTIATED_TERMINATED_ERROR                                                 \
+  ((1u << FMU_INSTANTIATED) | (1u << FMU_INIT) | (1u << FMU_STEP) | (1u << FMU_EVENT) |       \
+   (1u << FMU_CONTINUOUS))
 #define ANY_BUT_INSTANTIATED                                                                  \
   ((1u << FMU_INIT) | (1u << FMU_STEP) | (1u << FMU_EVENT) | (1u << FMU_CONTINUOUS) |         \
    (1u << FMU_TERMINATED) | (1u << FMU_ERROR))
@@ -404,8 +462,8 @@ int hlc_fmu_get(hlc_fmu *f, const char *func, int type, const uint32_t *vr, size
 
 int hlc_fmu_set(hlc_fmu *f, const char *func, int type, const uint32_t *vr, size_t n,
                 const double *in) {
-  if (f->state == FMU_ERROR || f->state == FMU_TERMINATED)
-    return hlc_fmu_allowed(f, func, 0);
+  int rc0 = hlc_fmu_allowed(f, func, ANY_BUT_INSTANTIATED_TERMINATED_ERROR);
+  if (rc0 != HLC_FMU_OK) return rc0;
   if (n > 0 && (!vr || !in)) return hlc_fmu_error(f, func, "NULL array for %zu values", n);
   ref r;
   for (size_t i = 0; i < n; i++) { /* all or nothing */

@@ -69,12 +69,18 @@ struct hlc_fmu {
   hlc_real *left;              /* x and v before the current event: pre() of continuous vars */
   long event_passes;
   char *is_input, *is_constant;/* [n_params] */
+  char *params_file;           /* resources/parameters.json, or NULL */
   int32_t n_vr;                /* value references 0 .. n_vr-1 */
 };
 
-/* Instantiation; NULL (with a logged message through `log`) on failure. */
+/* Instantiation; NULL (with a logged message through `log`) on failure. `resources`: the
+ * FMU's resources folder (a path, may be NULL); if it holds parameters.json (a flat JSON
+ * object as for the executable's --params, written by hlc for a campaign's test case), those
+ * values replace the parameter defaults, also after a reset. */
 hlc_fmu *hlc_fmu_new(const char *name, const char *token, int cs, int logging,
-                     hlc_fmu_logger log, void *env);
+                     hlc_fmu_logger log, void *env, const char *resources);
+/* The path of a file:// URI (FMI 2 resource locations), percent-decoded, into out; 0 or -1. */
+int hlc_fmu_uri_path(const char *uri, char *out, size_t len);
 void hlc_fmu_free(hlc_fmu *f);
 int hlc_fmu_reset(hlc_fmu *f);
 
