@@ -291,9 +291,8 @@ class _Reader:
         if isinstance(fmi, bool) or fmi not in (2, 3):
             raise self.fail("build.fmi", f"expected 2 or 3, got {_kind(fmi)}")
         kind = self.string(b, "kind", "build", "cs")
-        if kind not in ("cs", "me", "both") or (fmi == 3 and kind != "cs"):
-            raise self.fail("build.kind", f"'{kind}' is not cs, me or both" if fmi == 2 else
-                            "FMI 3 FMUs are co-simulation only (kind = \"cs\")", f'"{kind}"')
+        if kind not in ("cs", "me", "both"):
+            raise self.fail("build.kind", f"'{kind}' is not cs, me or both", f'"{kind}"')
         return {"artifact": artifact, "fmi": int(fmi), "kind": kind}
 
     def procedure(self, p: dict[str, Any], defaults: dict[str, Any], k: int) -> Procedure:

@@ -24,7 +24,7 @@ def register(sub, common: argparse.ArgumentParser) -> None:
     p.add_argument("file", type=Path)
     p.add_argument("-m", "--model", help="model to export (default: the file's only model)")
     p.add_argument("--fmi", type=int, choices=(2, 3), default=2,
-                   help="FMI version (default 2; FMI 3 supports co-simulation only)")
+                   help="FMI version (default 2)")
     p.add_argument("--kind", choices=("cs", "me", "both"), default="cs",
                    help="co-simulation, model exchange or both (default: cs)")
     p.add_argument("-o", "--output", type=Path, metavar="NAME.fmu",

@@ -138,7 +138,8 @@ def _common(root: ET.Element, version: int, h: Header, listed: list[FmuVar]) -> 
 
 def fmi2_xml(h: Header, variables: list[FmuVar]) -> bytes:
     """The FMI 2.0 modelDescription.xml (time is not a variable in FMI 2)."""
-    listed = [v for v in variables if v.listed and v.causality != "independent"]
+    listed = [v for v in variables if v.listed and v.causality != "independent"
+              and not v.indicator]
     root = _root(2, h, variables)
     _common(root, 2, h, listed)
     mv = _el(root, "ModelVariables")
@@ -184,8 +185,9 @@ _FMI3_TYPES = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean"}
 
 
 def fmi3_xml(h: Header, variables: list[FmuVar]) -> bytes:
-    """The FMI 3.0 modelDescription.xml (time is the independent variable, vr 0)."""
-    listed = [v for v in variables if v.listed]
+    """The FMI 3.0 modelDescription.xml (time is the independent variable, vr 0; the event
+    indicators are variables, for model exchange)."""
+    listed = [v for v in variables if v.listed and (h.me or not v.indicator)]
     root = _root(3, h, variables)
     _common(root, 3, h, [v for v in listed if v.causality != "independent"])
     mv = _el(root, "ModelVariables")
@@ -201,9 +203,11 @@ def fmi3_xml(h: Header, variables: list[FmuVar]) -> bytes:
             attrs["start"] = _num(v.start, v.type)
         _el(mv, _FMI3_TYPES[v.type], **attrs)
     ms = _el(root, "ModelStructure")
-    outputs, ders, initial = _unknowns([v for v in listed if v.causality != "independent"])
+    outputs, ders, initial = _unknowns([v for v in listed if v.causality != "independent"
+                                        and not v.indicator])
+    indicators = [v for v in listed if v.indicator]
     for tag, group in (("Output", outputs), ("ContinuousStateDerivative", ders),
-                       ("InitialUnknown", initial)):
+                       ("InitialUnknown", initial), ("EventIndicator", indicators)):
         for v in group:
             _el(ms, tag, valueReference=v.vr)
     return _serialize(root)

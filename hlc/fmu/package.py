@@ -102,9 +102,6 @@ def _check_options(fmi: int, kind: str) -> tuple[bool, bool]:
     if fmi not in PLATFORM_DIR or kind not in KINDS:
         raise ValueError(f"FMI {fmi}, kind {kind!r}: FMI 2 or 3, kind cs, me or both")
     cs, me = KINDS[kind]
-    if fmi == 3 and me:
-        raise error("E501", "FMI 3.0 model exchange is not supported yet", None,
-                    help="use --kind cs with --fmi 3, or --fmi 2 for model exchange")
     return cs, me
 
 

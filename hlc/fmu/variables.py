@@ -2,7 +2,8 @@
 variability and initial, in the numbering the C wrapper uses (runtime/fmi/fmu_core.h).
 
 Value references: 0 is time; then the states, their derivatives, the reals, the parameters
-(top-level inputs included), the discrete values and the aliases, each in descriptor order --
+(top-level inputs included), the discrete values, the aliases and the event indicators (the
+zero-crossing functions of the state-event relations), each in descriptor order --
 exactly the order `hlc.codegen.context` writes the descriptor tables in.  Internal quantities
 (not written to result files) keep their reference but are not listed in modelDescription.xml.
 """
@@ -31,6 +32,7 @@ class FmuVar:
     description: str = ""
     derivative_of: int | None = None  # the state's vr, for a derivative
     listed: bool = True     # False: internal (no result-file output), not in the XML
+    indicator: bool = False # an event indicator (a variable in FMI 3 model exchange only)
 
 
 @dataclass(frozen=True)
@@ -102,6 +104,14 @@ def fmu_variables(plan: SimPlan, iface: Interface) -> list[FmuVar]:
             kind = (causal(a.name), target.variability, "calculated")
         out.append(FmuVar(a.name, len(out), target.type, *kind, None, a.unit or target.unit,
                           a.description))
+    names = {v.name for v in out}
+    prefix = "_zc"
+    while any(n.startswith(prefix + "[") for n in names):
+        prefix = "_" + prefix
+    for k, rel in enumerate(r for r in plan.relations if r.kind == "state"):
+        out.append(FmuVar(f"{prefix}[{k + 1}]", len(out), "Real", "local", "continuous",
+                          "calculated", None, description=f"zero crossing of `{rel.label}`",
+                          indicator=True))
     return out
 
 

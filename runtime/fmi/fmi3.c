@@ -1,9 +1,10 @@
 /*
  * fmi3.c -- the FMI 3.0 API over fmu_core.c: co-simulation (no event mode, no early return,
- * no intermediate updates: CVODE handles events inside the step). Model exchange and
- * scheduled execution are not offered (fmi3Instantiate* return NULL with a logged message),
- * and neither are FMU states, derivatives, clocks, or variables of types the model does not
- * have: those functions log and return fmi3Error.
+ * no intermediate updates: CVODE handles events inside the step) and model exchange (the
+ * model's zero crossings as event indicators, one fmi3UpdateDiscreteStates runs the whole event
+ * iteration). Scheduled execution is not offered (NULL with a logged message), and neither are
+ * FMU states, derivatives, clocks, or variables of types the model does not have: those
+ * functions log and return fmi3Error.
  */
 #include <stdarg.h>
 #include <stdio.h>
@@ -59,6 +60,19 @@ static void refuse(fmi3InstanceEnvironment env, fmi3LogMessageCallback log, cons
   if (log) log(env, fmi3Error, "logStatusError", msg);
 }
 
+static fmi3Instance instantiate(fmi3String name, fmi3String token, fmi3String resourcePath,
+                                int cs, fmi3Boolean loggingOn,
+                                fmi3InstanceEnvironment instanceEnvironment,
+                                fmi3LogMessageCallback logMessage) {
+  env3 *e = calloc(1, sizeof *e);
+  if (!e) return NULL;
+  e->env = instanceEnvironment;
+  e->log = logMessage;
+  hlc_fmu *f = hlc_fmu_new(name, token, cs, loggingOn, logger3, e, resourcePath);
+  if (!f) free(e);
+  return f;
+}
+
 fmi3Instance fmi3InstantiateCoSimulation(
     fmi3String name, fmi3String token, fmi3String resourcePath, fmi3Boolean visible,
     fmi3Boolean loggingOn, fmi3Boolean eventModeUsed, fmi3Boolean earlyReturnAllowed,
@@ -77,23 +91,29 @@ fmi3Instance fmi3InstantiateCoSimulation(
            "variable access is not supported");
     return NULL;
   }
-  env3 *e = calloc(1, sizeof *e);
-  if (!e) return NULL;
-  e->env = instanceEnvironment;
-  e->log = logMessage;
-  hlc_fmu *f = hlc_fmu_new(name, token, 1, loggingOn, logger3, e, resourcePath);
-  if (!f) free(e);
-  return f;
+#if defined(HLC_FMU_CS)
+  return instantiate(name, token, resourcePath, 1, loggingOn, instanceEnvironment, logMessage);
+#else
+  (void)name; (void)token; (void)resourcePath; (void)loggingOn;
+  refuse(instanceEnvironment, logMessage, "fmi3InstantiateCoSimulation: this FMU was built "
+         "for model exchange only");
+  return NULL;
+#endif
 }
 
 fmi3Instance fmi3InstantiateModelExchange(
     fmi3String name, fmi3String token, fmi3String resourcePath, fmi3Boolean visible,
     fmi3Boolean loggingOn, fmi3InstanceEnvironment instanceEnvironment,
     fmi3LogMessageCallback logMessage) {
-  (void)name; (void)token; (void)resourcePath; (void)visible; (void)loggingOn;
-  refuse(instanceEnvironment, logMessage, "fmi3InstantiateModelExchange: this FMU offers "
-         "co-simulation only");
+  (void)visible;
+#if defined(HLC_FMU_ME)
+  return instantiate(name, token, resourcePath, 0, loggingOn, instanceEnvironment, logMessage);
+#else
+  (void)name; (void)token; (void)resourcePath; (void)loggingOn;
+  refuse(instanceEnvironment, logMessage, "fmi3InstantiateModelExchange: this FMU was built "
+         "for co-simulation only");
   return NULL;
+#endif
 }
 
 fmi3Instance fmi3InstantiateScheduledExecution(
@@ -133,11 +153,15 @@ fmi3Status fmi3ExitInitializationMode(fmi3Instance c) {
   return st(rc == HLC_FMU_OK ? hlc_fmu_exit_init(f) : rc);
 }
 
-fmi3Status fmi3EnterEventMode(fmi3Instance c) { return unsupported(c, "fmi3EnterEventMode"); }
+fmi3Status fmi3EnterEventMode(fmi3Instance c) {
+  INSTANCE(c);
+  return st(hlc_fmu_enter_event_mode(f));
+}
 
 fmi3Status fmi3Terminate(fmi3Instance c) {
   INSTANCE(c);
-  int rc = hlc_fmu_allowed(f, "fmi3Terminate", 1u << FMU_STEP);
+  int rc = hlc_fmu_allowed(f, "fmi3Terminate", (1u << FMU_STEP) | (1u << FMU_EVENT) |
+                           (1u << FMU_CONTINUOUS));
   return st(rc == HLC_FMU_OK ? hlc_fmu_terminate(f) : rc);
 }
 
@@ -259,7 +283,7 @@ fmi3Status fmi3DoStep(fmi3Instance c, fmi3Float64 t, fmi3Float64 h,
   return st(rc);
 }
 
-/* --- model exchange (not offered: no instance of that kind can exist) ----------------------- */
+/* --- model exchange ------------------------------------------------------------------------ */
 
 fmi3Status fmi3UpdateDiscreteStates(fmi3Instance c, fmi3Boolean *discreteStatesNeedUpdate,
                                     fmi3Boolean *terminateSimulation,
@@ -267,62 +291,84 @@ fmi3Status fmi3UpdateDiscreteStates(fmi3Instance c, fmi3Boolean *discreteStatesN
                                     fmi3Boolean *valuesOfContinuousStatesChanged,
                                     fmi3Boolean *nextEventTimeDefined,
                                     fmi3Float64 *nextEventTime) {
-  (void)discreteStatesNeedUpdate; (void)terminateSimulation;
-  (void)nominalsOfContinuousStatesChanged; (void)valuesOfContinuousStatesChanged;
-  (void)nextEventTimeDefined; (void)nextEventTime;
-  return unsupported(c, "fmi3UpdateDiscreteStates");
+  INSTANCE(c);
+  if (!discreteStatesNeedUpdate || !terminateSimulation || !nominalsOfContinuousStatesChanged ||
+      !valuesOfContinuousStatesChanged || !nextEventTimeDefined || !nextEventTime)
+    return st(hlc_fmu_error(f, "fmi3UpdateDiscreteStates", "NULL output argument"));
+  int changed = 0, terminate = 0, defined = 0;
+  hlc_real next = 0;
+  int rc = hlc_fmu_update_discrete(f, &changed, &terminate, &defined, &next);
+  *discreteStatesNeedUpdate = fmi3False; /* the whole event iteration ran */
+  *terminateSimulation = terminate ? fmi3True : fmi3False;
+  *nominalsOfContinuousStatesChanged = fmi3False;
+  *valuesOfContinuousStatesChanged = changed ? fmi3True : fmi3False;
+  *nextEventTimeDefined = defined ? fmi3True : fmi3False;
+  *nextEventTime = next;
+  return st(rc);
 }
 
 fmi3Status fmi3EnterContinuousTimeMode(fmi3Instance c) {
-  return unsupported(c, "fmi3EnterContinuousTimeMode");
+  INSTANCE(c);
+  return st(hlc_fmu_enter_continuous(f));
 }
 
 fmi3Status fmi3CompletedIntegratorStep(fmi3Instance c,
                                        fmi3Boolean noSetFMUStatePriorToCurrentPoint,
                                        fmi3Boolean *enterEventMode,
                                        fmi3Boolean *terminateSimulation) {
-  (void)noSetFMUStatePriorToCurrentPoint; (void)enterEventMode; (void)terminateSimulation;
-  return unsupported(c, "fmi3CompletedIntegratorStep");
+  INSTANCE(c);
+  (void)noSetFMUStatePriorToCurrentPoint;
+  int rc = hlc_fmu_allowed(f, "fmi3CompletedIntegratorStep", 1u << FMU_CONTINUOUS);
+  if (rc != HLC_FMU_OK) return st(rc);
+  if (!enterEventMode || !terminateSimulation)
+    return st(hlc_fmu_error(f, "fmi3CompletedIntegratorStep", "NULL argument"));
+  *enterEventMode = fmi3False;
+  *terminateSimulation = fmi3False;
+  return fmi3OK;
 }
 
 fmi3Status fmi3SetTime(fmi3Instance c, fmi3Float64 time) {
-  (void)time;
-  return unsupported(c, "fmi3SetTime");
+  INSTANCE(c);
+  return st(hlc_fmu_set_time(f, time));
 }
 
 fmi3Status fmi3SetContinuousStates(fmi3Instance c, const fmi3Float64 x[], size_t n) {
-  (void)x; (void)n;
-  return unsupported(c, "fmi3SetContinuousStates");
+  INSTANCE(c);
+  return st(hlc_fmu_set_states(f, x, n));
 }
 
 fmi3Status fmi3GetContinuousStateDerivatives(fmi3Instance c, fmi3Float64 dx[], size_t n) {
-  (void)dx; (void)n;
-  return unsupported(c, "fmi3GetContinuousStateDerivatives");
+  INSTANCE(c);
+  return st(hlc_fmu_get_derivatives(f, dx, n));
 }
 
 fmi3Status fmi3GetEventIndicators(fmi3Instance c, fmi3Float64 g[], size_t n) {
-  (void)g; (void)n;
-  return unsupported(c, "fmi3GetEventIndicators");
+  INSTANCE(c);
+  return st(hlc_fmu_get_indicators(f, g, n));
 }
 
 fmi3Status fmi3GetContinuousStates(fmi3Instance c, fmi3Float64 x[], size_t n) {
-  (void)x; (void)n;
-  return unsupported(c, "fmi3GetContinuousStates");
+  INSTANCE(c);
+  return st(hlc_fmu_get_states(f, x, n));
 }
 
 fmi3Status fmi3GetNominalsOfContinuousStates(fmi3Instance c, fmi3Float64 nom[], size_t n) {
-  (void)nom; (void)n;
-  return unsupported(c, "fmi3GetNominalsOfContinuousStates");
+  INSTANCE(c);
+  return st(hlc_fmu_get_nominals(f, nom, n));
 }
 
 fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance c, size_t *n) {
-  (void)n;
-  return unsupported(c, "fmi3GetNumberOfEventIndicators");
+  INSTANCE(c);
+  if (!n) return st(hlc_fmu_error(f, "fmi3GetNumberOfEventIndicators", "NULL argument"));
+  *n = (size_t)f->m->n_zero_crossings;
+  return fmi3OK;
 }
 
 fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance c, size_t *n) {
-  (void)n;
-  return unsupported(c, "fmi3GetNumberOfContinuousStates");
+  INSTANCE(c);
+  if (!n) return st(hlc_fmu_error(f, "fmi3GetNumberOfContinuousStates", "NULL argument"));
+  *n = (size_t)f->m->n_states;
+  return fmi3OK;
 }
 
 /* --- not supported (capability flags false; the model has no such variables) ---------------- */

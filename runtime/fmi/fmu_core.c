@@ -184,7 +184,8 @@ hlc_fmu *hlc_fmu_new(const char *name, const char *token, int cs, int logging,
   for (int32_t k = 0; k < info->n_constants; k++)
     if (info->constants[k] >= 0 && info->constants[k] < m->n_params)
       f->is_constant[info->constants[k]] = 1;
-  f->n_vr = 1 + 2 * m->n_states + m->n_reals + m->n_params + m->n_discrete + m->n_aliases;
+  f->n_vr = 1 + 2 * m->n_states + m->n_reals + m->n_params + m->n_discrete + m->n_aliases +
+            m->n_zero_crossings;
   if (logging) hlc_log_set_level(HLC_LOG_INFO);
   return f;
 }
@@ -381,6 +382,11 @@ static int decode(const hlc_fmu *f, uint32_t vr, ref *r) {
     return 0;
   }
   k -= m->n_discrete;
+  if (k >= m->n_aliases) {
+    r->kind = VR_INDICATOR;
+    r->index = (int32_t)(k - m->n_aliases);
+    return 0;
+  }
   const hlc_alias *a = &m->aliases[k];
   static const int KINDS[] = {VR_TIME, VR_STATE, VR_DER, VR_REAL, VR_DISCRETE, VR_PARAM};
   if (a->kind < 0 || a->kind > HLC_KIND_PARAM) return -1;
@@ -394,6 +400,7 @@ static int decode(const hlc_fmu *f, uint32_t vr, ref *r) {
 }
 
 static const char *vr_name(const ref *r) {
+  if (r->kind == VR_INDICATOR) return "an event indicator";
   return r->kind == VR_TIME ? "time" : (r->info ? r->info->name : "a derivative");
 }
 
@@ -408,6 +415,7 @@ static double raw_value(const hlc_fmu *f, const ref *r) {
   case VR_DER: v = d->xdot[r->index]; break;
   case VR_REAL: v = d->v[r->index]; break;
   case VR_PARAM: v = d->p[r->index]; break;
+  case VR_INDICATOR: v = d->g[r->index]; break;
   default: v = d->d[r->index]; break;
   }
   return r->negate ? -v : v;
@@ -453,8 +461,12 @@ int hlc_fmu_get(hlc_fmu *f, const char *func, int type, const uint32_t *vr, size
   }
   if (f->state == FMU_INIT && (rc = ensure_initialized(f, func)) != HLC_FMU_OK) return rc;
   if (f->state != FMU_ERROR && (rc = ensure_outputs(f, func)) != HLC_FMU_OK) return rc;
+  int indicators = 0;
   for (size_t i = 0; i < n; i++) {
     decode(f, vr[i], &r);
+    if (r.kind == VR_INDICATOR && !indicators++ && f->state != FMU_ERROR &&
+        f->m->zero_crossings(f->d, f->d->t, f->d->x, f->d->g) < 0)
+      return failed(f, func, f->d->message);
     out[i] = raw_value(f, &r);
   }
   return HLC_FMU_OK;

@@ -8,7 +8,8 @@
  *   0                time (listed in FMI 3 only: the independent variable)
  *   1 ..             the states x, then their derivatives xdot, the reals v, the parameters p
  *                    (top-level inputs are parameters flagged in hlc_fmu_info), the discrete
- *                    values d, then the aliases (each its own reference: negated ones too)
+ *                    values d, then the aliases (each its own reference: negated ones too),
+ *                    then the event indicators (zero-crossing functions; variables in FMI 3)
  */
 #ifndef HLC_FMU_CORE_H
 #define HLC_FMU_CORE_H
@@ -35,7 +36,7 @@ enum { FMU_INSTANTIATED, FMU_INIT, FMU_STEP, FMU_EVENT, FMU_CONTINUOUS, FMU_TERM
        FMU_ERROR };
 
 /* What a value reference refers to. */
-enum { VR_TIME, VR_STATE, VR_DER, VR_REAL, VR_PARAM, VR_DISCRETE, VR_ALIAS, VR_NONE };
+enum { VR_TIME, VR_STATE, VR_DER, VR_REAL, VR_PARAM, VR_DISCRETE, VR_INDICATOR };
 
 typedef struct hlc_fmu hlc_fmu;
 /* The wrapper's logger: status (HLC_FMU_*), category, the finished message (not a format). */

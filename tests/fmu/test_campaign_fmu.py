@@ -60,7 +60,7 @@ def test_every_case_gets_its_fmu(toolchain, campaign):
 @pytest.mark.parametrize("table,message", [
     ('artifact = "zip"', "build.artifact: unknown artifact 'zip' (use executable or fmu)"),
     ('artifact = "executable"\nfmi = 3', 'build.fmi: goes with artifact = "fmu"'),
-    ('artifact = "fmu"\nfmi = 3\nkind = "me"', "build.kind: FMI 3 FMUs are co-simulation only"),
+    ('artifact = "fmu"\nfmi = 3\nkind = "hybrid"', "build.kind: 'hybrid' is not cs, me or both"),
     ('artifact = "fmu"\nversion = 2', "build.version: unknown key"),
 ])
 def test_bad_build_tables_are_located(campaign, table, message):

@@ -36,8 +36,6 @@ def test_model_problems_exit_1_with_a_diagnostic(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "error[E501]" in err and "`NoState` has no continuous states" in err
     assert "Traceback" not in err and not (tmp_path / "n.fmu").exists()
-    assert run(["fmu", str(MODELS / "LoadedInertia.hlm"), "--fmi", "3", "--kind", "me"]) == 1
-    assert "FMI 3.0 model exchange is not supported" in capsys.readouterr().err
 
 
 def test_texts_cannot_break_the_c_or_the_xml(toolchain, tmp_path):

@@ -71,7 +71,7 @@ class Log:
 
 @pytest.mark.parametrize("fmi", [2, 3])
 def test_fmpy_drives_the_load_torque_input(fmu, tmp_path, fmi):
-    path = fmu(MODEL, fmi, "both" if fmi == 2 else "cs")
+    path = fmu(MODEL, fmi, "both")
     md = read_model_description(str(path))
     vr = {v.name: v.valueReference for v in md.modelVariables}
     unzipped = extract(str(path), str(tmp_path / "x"))
@@ -216,7 +216,7 @@ def test_bad_fmi2_model_exchange_calls(fmu, tmp_path):
 
 
 def test_wrong_guid_and_bad_fmi3_calls(fmu, tmp_path):
-    path = fmu(MODEL, 3, "cs")
+    path = fmu(MODEL, 3, "both")
     md = read_model_description(str(path))
     unzipped = extract(str(path), str(tmp_path / "x"))
     log = Log()
@@ -241,3 +241,36 @@ def test_wrong_guid_and_bad_fmi3_calls(fmu, tmp_path):
     assert s.getFloat64([vr["time"], vr["w"]])[0] == pytest.approx(0.5)
     s.terminate()
     s.freeInstance()
+
+
+def test_fmi3_model_exchange_indicators_are_variables(fmu, tmp_path):
+    """FMI 3 model exchange: the event indicator of `tau > 2` is a variable (`_zc[1]`) with
+    the value fmi3GetEventIndicators gives; derivatives follow set states and inputs."""
+    from fmpy.fmi3 import FMU3Model
+    path = fmu(MODEL, 3, "both")
+    md = read_model_description(str(path))
+    assert [e.variable.name for e in md.eventIndicators] == ["_zc[1]"]
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    unzipped = extract(str(path), str(tmp_path / "x"))
+    log = Log()
+    m = FMU3Model(guid=md.instantiationToken, unzipDirectory=unzipped,
+                  modelIdentifier=md.modelExchange.modelIdentifier, instanceName="me3")
+    m.instantiate(logMessage=log.fmi3)
+    m.enterInitializationMode(startTime=0.0)
+    m.setFloat64([vr["tau"]], [1.5])
+    m.exitInitializationMode()
+    m.updateDiscreteStates()
+    m.enterContinuousTimeMode()
+    m.setTime(0.25)
+    m.setContinuousStates((ctypes.c_double * 1)(2.0), 1)
+    g = (ctypes.c_double * 1)()
+    m.getEventIndicators(g, 1)
+    assert m.getFloat64([vr["_zc[1]"]])[0] == g[0] and g[0] > 0  # "not (tau > 2)" holds
+    dx = (ctypes.c_double * 1)()
+    m.getContinuousStateDerivatives(dx, 1)
+    assert dx[0] == pytest.approx((1.5 - 0.5 * 2.0) / 2.0)
+    m.setFloat64([vr["tau"]], [3.0])  # an input in continuous-time mode: the indicator crosses
+    m.getEventIndicators(g, 1)
+    assert g[0] < 0
+    m.terminate()
+    m.freeInstance()

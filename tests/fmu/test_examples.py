@@ -1,5 +1,5 @@
-"""Every example as an FMU: FMPy's validator accepts them (FMI 2.0 co-simulation + model
-exchange, FMI 3.0 co-simulation), and FMPy's simulations of CoupledClutches and the wing line
+"""Every example as an FMU: FMPy's validator accepts them (FMI 2.0 and FMI 3.0, co-simulation
+and model exchange), and FMPy's simulations of CoupledClutches and the wing line
 match the standalone executable within 1e-4 of each signal's range, events included."""
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ CLUTCHES = ROOT / "examples" / "msl" / "CoupledClutches.hlm"
 WING = ROOT / "examples" / "wing_line.hlm"
 
 
-@pytest.mark.parametrize("fmi,kind", [(2, "both"), (3, "cs")])
+@pytest.mark.parametrize("fmi,kind", [(2, "both"), (3, "both")])
 @pytest.mark.parametrize("path", EXAMPLES, ids=lambda p: p.stem)
 def test_validator_accepts_every_example(fmu, path, fmi, kind):
     fmu_path = fmu(path, fmi, kind)
@@ -50,14 +50,14 @@ def test_binary_is_self_contained(fmu, tmp_path):
 def _outputs(path) -> list[str]:
     md = read_model_description(str(path))
     return [v.name for v in md.modelVariables if v.causality in ("local", "output")
-            and v.variability in ("continuous", "discrete")]
+            and v.variability in ("continuous", "discrete") and not v.name.startswith("_zc[")]
 
 
 @pytest.mark.parametrize("fmi,kind", [(2, "CoSimulation"), (3, "CoSimulation"),
-                                      (2, "ModelExchange")])
+                                      (2, "ModelExchange"), (3, "ModelExchange")])
 def test_coupled_clutches_matches_the_executable(fmu, exe, tmp_path, fmi, kind):
     ref = run_exe(exe(CLUTCHES), tmp_path / "ref.csv")  # annotation: 1.5 s, interval 1 ms
-    path = fmu(CLUTCHES, fmi, "both" if fmi == 2 else "cs")
+    path = fmu(CLUTCHES, fmi, "both")
     names = _outputs(path)
     # model exchange: FMPy's CVODE with atol = rtol * nominal; 1e-7 matches the executable's
     # absolute tolerance (0.1 * 1e-6 * nominal)
@@ -82,7 +82,7 @@ def test_coupled_clutches_matches_the_executable(fmu, exe, tmp_path, fmi, kind):
 def test_wing_line_cosimulation_matches_the_executable(fmu, exe, tmp_path, fmi):
     stop = 1.0 if fmi == 2 else 0.5
     ref = run_exe(exe(WING), tmp_path / "ref.csv", "--stop-time", str(stop))
-    path = fmu(WING, fmi, "both" if fmi == 2 else "cs")
+    path = fmu(WING, fmi, "both")
     names = _outputs(path)
     res = simulate_fmu(str(path), stop_time=stop, output=names, output_interval=0.01)
     err, name, at = worst_mismatch(ref, res, names)
