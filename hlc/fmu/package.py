@@ -105,6 +105,18 @@ def _check_options(fmi: int, kind: str) -> tuple[bool, bool]:
     return cs, me
 
 
+def model_description(plan: SimPlan, iface: Interface, *, fmi: int, kind: str,
+                      token: str) -> bytes:
+    """modelDescription.xml of `plan` (what export_plan writes; alone, e.g. to check a model
+    too large to compile in a test)."""
+    cs, me = _check_options(fmi, kind)
+    n_ind = sum(1 for r in plan.relations if r.kind == "state")
+    header = Header(plan.name, plan.description, model_identifier(plan.name), token, cs, me,
+                    n_ind, Experiment.of(plan.experiment))
+    variables = fmu_variables(plan, iface)
+    return fmi2_xml(header, variables) if fmi == 2 else fmi3_xml(header, variables)
+
+
 def export_plan(plan: SimPlan, iface: Interface, output: Path, *, fmi: int = 2,
                 kind: str = "cs", toolchain: Toolchain | None = None,
                 cache_root: Path | None = None) -> FmuResult:
@@ -121,11 +133,7 @@ def export_plan(plan: SimPlan, iface: Interface, output: Path, *, fmi: int = 2,
     tc = toolchain or find_toolchain()
     so = build_fmu_binary(files, ident, fmi=fmi, cs=cs, me=me, toolchain=tc,
                           cache_root=cache_root)
-    variables = fmu_variables(plan, iface)
-    n_ind = sum(1 for r in plan.relations if r.kind == "state")
-    header = Header(plan.name, plan.description, ident, token, cs, me, n_ind,
-                    Experiment.of(plan.experiment))
-    xml = fmi2_xml(header, variables) if fmi == 2 else fmi3_xml(header, variables)
+    xml = model_description(plan, iface, fmi=fmi, kind=kind, token=token)
     entries = {"modelDescription.xml": xml,
                f"binaries/{PLATFORM_DIR[fmi]}/{ident}.so": so.read_bytes()}
     entries.update(_sources(files, fmi))

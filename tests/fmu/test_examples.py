@@ -32,6 +32,26 @@ def test_validator_accepts_every_example(fmu, path, fmi, kind):
         assert f"binaries/{platform}/{md.coSimulation.modelIdentifier}.so" in zf.namelist()
 
 
+@pytest.fixture(scope="module")
+def aircraft_descriptions() -> dict[int, bytes]:
+    """modelDescription.xml of the aircraft for FMI 2 and 3 (one plan)."""
+    from hlc.driver import plan_model
+    from hlc.fmu.package import fmu_plan, model_description
+    plan, iface = fmu_plan(plan_model(ROOT / "examples" / "aircraft.hlm"))
+    return {v: model_description(plan, iface, fmi=v, kind="both",
+                                 token="{00000000-0000-0000-0000-000000000000}") for v in (2, 3)}
+
+
+@pytest.mark.parametrize("fmi", [2, 3])
+def test_aircraft_model_description_validates(aircraft_descriptions, tmp_path, fmi):
+    """The LRX-350 aircraft (about 7,000 equations): its modelDescription.xml alone (the plan
+    takes a few seconds; compiling its binary does not fit the tests' time budget)."""
+    (tmp_path / "modelDescription.xml").write_bytes(aircraft_descriptions[fmi])
+    assert validate_fmu(str(tmp_path)) == []
+    md = read_model_description(str(tmp_path))
+    assert md.numberOfContinuousStates > 100 and len(md.modelVariables) > 10000
+
+
 def test_binary_is_self_contained(fmu, tmp_path):
     """Only libc and libm at run time (SUNDIALS is linked in), only the FMI API exported."""
     with zipfile.ZipFile(fmu(CLUTCHES, 2, "both")) as zf:
