@@ -288,9 +288,11 @@ static int ensure_initialized(hlc_fmu *f, const char *func) {
     opt.run.tolerance = f->tolerance;
     f->d->t = f->start;
     int rc = hlc_stepper_begin(f->d, &opt, &f->stepper, &f->stats);
-    f->d->left_x = f->left; /* (the stepper keeps its own while it runs) */
-    f->d->left_v = f->left + f->m->n_states;
-    if (rc != HLC_OK) return failed(f, func, f->stats.message);
+    if (rc != HLC_OK) { /* (while it runs, the stepper keeps the left limits itself) */
+      f->d->left_x = f->left;
+      f->d->left_v = f->left + f->m->n_states;
+      return failed(f, func, f->stats.message);
+    }
   } else {
     char msg[1400];
     if (init_model(f, msg, sizeof msg) != 0) return failed(f, func, msg);

@@ -18,6 +18,7 @@ from fmpy.fmi2 import (FMU2Model, FMU2Slave, fmi2CallbackFreeMemoryTYPE,
 from fmpy.fmi3 import FMU3Slave
 
 from fmu.conftest import MODELS
+from fmu.fmutools import run_exe
 
 MODEL = MODELS / "LoadedInertia.hlm"
 J, D = 2.0, 0.5
@@ -274,3 +275,17 @@ def test_fmi3_model_exchange_indicators_are_variables(fmu, tmp_path):
     assert g[0] < 0
     m.terminate()
     m.freeInstance()
+
+
+@pytest.mark.parametrize("fmi,kind", [(2, "CoSimulation"), (2, "ModelExchange"),
+                                      (3, "CoSimulation"), (3, "ModelExchange")])
+def test_pre_of_a_continuous_variable_is_its_left_limit(fmu, exe, tmp_path, fmi, kind):
+    """`caught = pre(x)` in `when x > 0.5`: the value of x just before the event, in both
+    kinds of FMU as in the executable."""
+    model = MODELS / "Catch.hlm"
+    ref = run_exe(exe(model), tmp_path / "ref.csv", "--stop-time", "1")
+    assert ref["caught"][-1] == pytest.approx(0.5, abs=1e-6)
+    res = simulate_fmu(str(fmu(model, fmi, "both")), fmi_type=kind, stop_time=1.0,
+                       output=["x", "caught"])
+    assert res["caught"][0] == -1.0
+    assert res["caught"][-1] == pytest.approx(ref["caught"][-1], abs=1e-6)
