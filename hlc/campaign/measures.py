@@ -3,8 +3,9 @@
 A measure takes one recorded signal over an optional time window [after, before] and reduces
 it with a statistic (max, min, max_abs, mean, mean_abs, final, initial, std, range, ripple:
 the RMS deviation from the signal's straight-line trend over the window, i.e. how much it
-oscillates about a slowly varying level, or first_time: the first time the signal is nonzero,
-e.g. a monitor's trip). A check compares
+oscillates about a slowly varying level, first_time: the first time the signal is nonzero,
+e.g. a monitor's trip, or last_time: the last time it is nonzero, e.g. when the drive stopped).
+A check compares
 that value with its limit (`op` one of <= < >= > ==); a check whose value cannot be computed
 (a missing signal, an empty window, a signal that never becomes nonzero) fails.
 """
@@ -27,9 +28,9 @@ _OPS = {"<=": operator.le, "<": operator.lt, ">=": operator.ge, ">": operator.gt
 def statistic(t: np.ndarray, y: np.ndarray, stat: str) -> float | None:
     if len(y) == 0:
         return None
-    if stat == "first_time":
+    if stat in ("first_time", "last_time"):
         hits = np.nonzero(y != 0)[0]
-        return float(t[hits[0]]) if len(hits) else None
+        return float(t[hits[0 if stat == "first_time" else -1]]) if len(hits) else None
     if stat == "ripple":
         return _ripple(t, y)
     if stat in ("mean", "mean_abs"):  # time-weighted (trapezoid): event rows do not count twice

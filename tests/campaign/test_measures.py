@@ -32,3 +32,6 @@ def test_time_weighted_mean_and_first_time():
     assert statistic(t, y, "mean") == pytest.approx(4.0 / 3.0)
     assert statistic(t, y, "first_time") == 1.0
     assert statistic(t, np.zeros(4), "first_time") is None
+    moving = np.array([0.0, 1.0, 1.0, 0.0])
+    assert statistic(np.array([0.0, 1.0, 2.0, 2.0]), moving, "last_time") == 2.0  # left limit
+    assert statistic(t, np.zeros(4), "last_time") is None

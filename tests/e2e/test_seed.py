@@ -12,7 +12,9 @@ with the fault). What is asserted is the seed's behaviour (highlift.md §4):
   the torque decreases outboard along the wing;
 - at +20 degC the freed outer flap blows back, the asymmetry monitor trips (4 deg), both WTBs
   engage and the PCU shuts down; at -55 degC the flap holds and the monitor has not tripped
-  while the intact side travels on.
+  while the intact side travels on;
+- on the green hydraulic system alone (TP-04) the drive runs at half speed with motor 1 still
+  at 6000 rpm.
 """
 
 from __future__ import annotations
@@ -54,11 +56,14 @@ def shortened(seed: dict) -> dict:
                 for key in ("after", "before"):
                     if key in m:
                         m[key] += shift
-        else:  # the jam procedure needs the full load of a later flap angle: not run here
+        elif proc["name"] == "single_hydraulic":
+            proc["stop_time"], proc["temperature"] = EXTENSION_STOP, 20
+        else:  # jam (needs the load of a later flap angle) and dfs (16 s): not run here
             continue
         procedures.append(proc)
     seed["procedure"] = procedures
-    seed["report"]["plot"] = [p for p in seed["report"]["plot"] if p["name"] != "jam_tl3"]
+    seed["report"]["plot"] = [p for p in seed["report"]["plot"]
+                              if p["name"] not in ("jam_tl3", "dfs_offset")]
     return seed
 
 
@@ -130,9 +135,10 @@ def test_nominal_runs_trip_nothing_and_stay_symmetric(campaign, case):
 
 @pytest.mark.parametrize("case", [f"extension_{t}_{v}" for t in TEMPERATURES
                                   for v in ("nominal", "worst")])
-def test_torque_decreases_outboard(campaign, case):
-    shafts = ["L-S01", "L-S05", "L-S07", "L-S12", "L-S15"]  # root to tip
-    torques = [abs(figure(campaign, case, f"{s} torque")) for s in shafts]
+@pytest.mark.parametrize("wing", ["L", "R"])
+def test_torque_decreases_outboard(campaign, case, wing):
+    shafts = ["S01", "S05", "S07", "S12", "S15"]  # root to tip
+    torques = [abs(figure(campaign, case, f"{wing}-{s} torque")) for s in shafts]
     assert all(a > b for a, b in zip(torques, torques[1:])), torques
     assert torques[-1] < 0.02 * torques[0]  # beyond DS4 only the WTB and APPU drag
 
@@ -165,3 +171,17 @@ def test_cold_disconnection_holds_and_is_not_detected_yet(campaign):
     travel = (np.interp(DISCONNECTION_STOP, t, r_appu) - np.interp(BREAK, t, r_appu))
     assert travel / PPU_PER_FLAP == pytest.approx(1.22 * (DISCONNECTION_STOP - BREAK), rel=0.2)
     assert 0.5 * 4.0 < f["final asymmetry"] < 4.0
+
+
+def test_single_hydraulic_system_runs_at_half_speed(campaign):
+    def fppu_rate(case: str) -> float:
+        t, y = result(campaign, case, "fppu.y")
+        window = (t >= 1.5) & (t <= EXTENSION_STOP)
+        return float(np.polyfit(t[window], y[window], 1)[0])
+
+    single = "single_hydraulic_20C_nominal"
+    assert fppu_rate(single) == pytest.approx(fppu_rate("extension_20C_nominal") / 2, rel=0.03)
+    assert figure(campaign, single, "VDHM1 speed") == pytest.approx(6000 * 2 * np.pi / 60,
+                                                                   rel=0.01)
+    s = summary(campaign, single)
+    assert all(c["passed"] for c in s["checks"]), s["checks"]  # VDHM2 held by POB2

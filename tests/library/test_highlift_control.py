@@ -49,3 +49,24 @@ def test_asymmetry_monitor_debounce_and_latch(compiled):
     # no drift, no pulses: never trips
     r = m.simulate(stop_time=6, interval=0.01, params={"ramp_height": 0, "width": 0.001})
     assert not np.any(r["mon.tripped"])
+
+
+def test_dfs_offset_follows_the_triangle_and_the_emb_holds_outside(compiled):
+    r = compiled("HighLiftDFSCommand").simulate(stop_time=16, interval=0.01)
+    t, cmd, offset = r["time"], r["dfs.offset_cmd"], r["dfs.offset"]
+    rate, t0, amplitude = 0.29, 0.5, 1.0
+    end = t0 + 4 * amplitude / rate  # 0 -> +1 -> -1 -> 0 deg
+    s = rate * np.clip(t - t0, 0, None)
+    expected = np.where(s <= 1, s, np.where(s <= 3, 2 - s, np.where(s <= 4, s - 4, 0)))
+    assert np.max(np.abs(cmd - expected)) < 1e-6  # (event rows: located to ~1e-9 s)
+    assert np.max(np.abs(offset - cmd)[(t > t0 + 0.2)]) < 0.01  # the loop follows
+    assert np.max(offset) == pytest.approx(amplitude, abs=0.01)
+    assert np.min(offset) == pytest.approx(-amplitude, abs=0.01)
+    ramp = (t > t0 + 0.5) & (t < t0 + 3)  # EM speed of 0.29 deg/s: ~4000 rpm (highlift.md §2)
+    assert np.allclose(r["em.w"][ramp], rate * 40 * 600 * np.pi / 180 / 0.2846, rtol=0.02)
+    released = r["dfs.released"]
+    assert not released[t < t0].any() and released[(t > t0) & (t < end + 1)].all()
+    after = t > end + 1.1
+    assert not released[after].any() and np.all(r["dfs.v"][after] == 0)
+    assert np.ptp(offset[after]) < 1e-6  # held by the EMB at the final offset
+    assert abs(offset[-1]) < 0.01
