@@ -297,7 +297,7 @@ fmi2Status fmi2CompletedIntegratorStep(fmi2Component c, fmi2Boolean noSetFMUStat
                                        fmi2Boolean *enterEventMode, fmi2Boolean *terminate) {
   INSTANCE(c);
   (void)noSetFMUStatePriorToCurrentPoint;
-  int rc = hlc_fmu_allowed(f, "fmi2CompletedIntegratorStep", 1u << FMU_CONTINUOUS);
+  int rc = hlc_fmu_completed_step(f, "fmi2CompletedIntegratorStep");
   if (rc != HLC_FMU_OK) return st(rc);
   if (!enterEventMode || !terminate)
     return st(hlc_fmu_error(f, "fmi2CompletedIntegratorStep", "NULL argument"));

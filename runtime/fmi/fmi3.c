@@ -318,7 +318,7 @@ fmi3Status fmi3CompletedIntegratorStep(fmi3Instance c,
                                        fmi3Boolean *terminateSimulation) {
   INSTANCE(c);
   (void)noSetFMUStatePriorToCurrentPoint;
-  int rc = hlc_fmu_allowed(f, "fmi3CompletedIntegratorStep", 1u << FMU_CONTINUOUS);
+  int rc = hlc_fmu_completed_step(f, "fmi3CompletedIntegratorStep");
   if (rc != HLC_FMU_OK) return st(rc);
   if (!enterEventMode || !terminateSimulation)
     return st(hlc_fmu_error(f, "fmi3CompletedIntegratorStep", "NULL argument"));

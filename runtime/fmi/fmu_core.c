@@ -671,7 +671,8 @@ int hlc_fmu_update_discrete(hlc_fmu *f, int *states_changed, int *terminate,
     char msg[1400];
     hlc_real t = d->t;
     /* a time event: the scheduled one is due (sample() true during this iteration) */
-    d->sampling = fabs(t - f->next_event) <= HLC_TIME_EPS(f->next_event);
+    d->sampling = isfinite(f->next_event) &&
+                  fabs(t - f->next_event) <= HLC_TIME_EPS(f->next_event);
     if (hlc_event_iteration(d, t, 100, msg, sizeof msg, &f->event_passes) != HLC_OK)
       return failed(f, func, msg);
     *states_changed = memcmp(d->x, f->left, sizeof(hlc_real) * (size_t)m->n_states) != 0;
@@ -690,6 +691,16 @@ int hlc_fmu_update_discrete(hlc_fmu *f, int *states_changed, int *terminate,
   f->next_event = next;
   *next_defined = isfinite(next);
   *next_time = *next_defined ? next : 0.0;
+  return HLC_FMU_OK;
+}
+
+int hlc_fmu_completed_step(hlc_fmu *f, const char *func) {
+  int rc = hlc_fmu_allowed(f, func, 1u << FMU_CONTINUOUS);
+  if (rc == HLC_FMU_OK) rc = ensure_outputs(f, func);
+  if (rc != HLC_FMU_OK) return rc;
+  f->d->message[0] = '\0';
+  if (f->m->check && f->m->check(f->d, f->d->t) != 0) /* assert(): warnings are logged */
+    return failed(f, func, f->d->message);
   return HLC_FMU_OK;
 }
 

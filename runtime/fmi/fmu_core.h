@@ -128,5 +128,7 @@ int hlc_fmu_enter_event_mode(hlc_fmu *f);
 int hlc_fmu_update_discrete(hlc_fmu *f, int *states_changed, int *terminate,
                             int *next_defined, hlc_real *next_time);
 int hlc_fmu_enter_continuous(hlc_fmu *f);
+/* An accepted integrator step: the model's assertions at the current values. */
+int hlc_fmu_completed_step(hlc_fmu *f, const char *func);
 
 #endif /* HLC_FMU_CORE_H */

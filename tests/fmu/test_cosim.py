@@ -289,3 +289,19 @@ def test_pre_of_a_continuous_variable_is_its_left_limit(fmu, exe, tmp_path, fmi,
                        output=["x", "caught"])
     assert res["caught"][0] == -1.0
     assert res["caught"][-1] == pytest.approx(ref["caught"][-1], abs=1e-6)
+
+
+@pytest.mark.parametrize("fmi,kind", [(2, "CoSimulation"), (2, "ModelExchange"),
+                                      (3, "CoSimulation"), (3, "ModelExchange")])
+def test_sampled_counter_next_to_a_state_event(fmu, exe, tmp_path, fmi, kind):
+    """sample(0, 0.1) time events and a state event (x > 0.25) in one model: the counter, the
+    held value and the Boolean agree with the executable at every output point."""
+    from fmu.fmutools import worst_mismatch
+    model = MODELS / "Sampler.hlm"
+    ref = run_exe(exe(model), tmp_path / "ref.csv", "--stop-time", "1", "--interval", "0.01")
+    names = ["x", "n", "held", "past"]
+    res = simulate_fmu(str(fmu(model, fmi, "both")), fmi_type=kind, stop_time=1.0,
+                       output_interval=0.01, output=names)
+    assert res["n"][-1] == ref["n"][-1] == 11
+    err, name, at = worst_mismatch(ref, res, names)
+    assert err < 1e-6, f"{name} at t = {at}: {err:.2e} of its range"
