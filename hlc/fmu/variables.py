@@ -97,7 +97,7 @@ def fmu_variables(plan: SimPlan, iface: Interface) -> list[FmuVar]:
     targets = {v.name: v for v in out}
     for a in plan.aliases:
         target = targets["time"] if a.target == TIME else targets[a.target]
-        if target.causality in ("parameter", "calculatedParameter", "input") or \
+        if target.causality in ("parameter", "calculatedParameter") or \
                 target.variability == "constant":
             kind = ("local", "fixed", "calculated")   # read-only view of a parameter
         else:

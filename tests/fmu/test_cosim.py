@@ -305,3 +305,22 @@ def test_sampled_counter_next_to_a_state_event(fmu, exe, tmp_path, fmi, kind):
     assert res["n"][-1] == ref["n"][-1] == 11
     err, name, at = worst_mismatch(ref, res, names)
     assert err < 1e-6, f"{name} at t = {at}: {err:.2e} of its range"
+
+
+@pytest.mark.parametrize("fmi,kind", [(2, "CoSimulation"), (2, "ModelExchange"),
+                                      (3, "CoSimulation"), (3, "ModelExchange")])
+def test_boolean_input_and_an_output_that_is_an_input(fmu, fmi, kind):
+    """`y = u` makes the output an alias of the input (it follows it, it is not fixed); a
+    Boolean input switches the drive off at 0.5 s."""
+    path = fmu(MODELS / "Pass.hlm", fmi, "both")
+    by = {v.name: v for v in read_model_description(str(path)).modelVariables}
+    assert (by["y"].causality, by["y"].variability) == ("output", "continuous")
+    assert (by["on"].causality, by["on"].variability, by["on"].type) == \
+        ("input", "discrete", "Boolean")
+    signal = np.array([(0.0, 1.0, True), (0.5, 1.0, True), (0.5, 3.0, False), (1.0, 3.0, False)],
+                      dtype=[("time", float), ("u", float), ("on", bool)])
+    res = simulate_fmu(str(path), fmi_type=kind, input=signal, stop_time=1.0,
+                       output_interval=0.1, output=["x", "y"])
+    t = res["time"]
+    assert res["x"][-1] == pytest.approx(0.5, abs=1e-9)  # 0.5 s at u = 1, then off
+    assert np.all(res["y"][t < 0.45] == 1.0) and res["y"][-1] == 3.0
