@@ -324,3 +324,11 @@ def test_boolean_input_and_an_output_that_is_an_input(fmu, fmi, kind):
     t = res["time"]
     assert res["x"][-1] == pytest.approx(0.5, abs=1e-9)  # 0.5 s at u = 1, then off
     assert np.all(res["y"][t < 0.45] == 1.0) and res["y"][-1] == 3.0
+
+
+@pytest.mark.parametrize("fmi,kind", [(2, "CoSimulation"), (2, "ModelExchange"),
+                                      (3, "CoSimulation"), (3, "ModelExchange")])
+def test_terminate_ends_the_simulation_where_the_model_says(fmu, fmi, kind):
+    res = simulate_fmu(str(fmu(MODELS / "Stop.hlm", fmi, "both")), fmi_type=kind,
+                       stop_time=1.0, output=["x"])
+    assert res["x"][-1] == pytest.approx(0.5, abs=1e-6) and res["time"][-1] < 0.51
