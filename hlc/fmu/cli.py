@@ -38,8 +38,11 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError(f"hlc fmu: -o {args.output}: the file name must end in .fmu")
     if args.output is not None and not args.output.parent.is_dir():
         raise UsageError(f"hlc fmu: -o {args.output}: no such folder {args.output.parent}")
-    result = export(args.file, args.model, args.lib, output=args.output, fmi=args.fmi,
-                    kind=args.kind)
+    try:
+        result = export(args.file, args.model, args.lib, output=args.output, fmi=args.fmi,
+                        kind=args.kind)
+    except OSError as exc:  # e.g. the output folder is not writable
+        raise UsageError(f"hlc fmu: {exc.filename or args.output}: {exc.strerror}") from None
     kinds = {"cs": "co-simulation", "me": "model exchange", "both": "co-simulation and model "
              "exchange"}[args.kind]
     print(f"hlc: {result.model}: FMI {args.fmi}.0 {kinds} -> {result.path}")

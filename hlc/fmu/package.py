@@ -44,8 +44,12 @@ def model_identifier(name: str) -> str:
     return "_" + short if short[0].isdigit() else short
 
 
-def _token(files: dict[str, str], fmi: int, kind: str) -> str:
+def _token(files: dict[str, str], fmi: int, kind: str, iface: Interface) -> str:
+    """The GUID / instantiation token: a hash of everything the binary and the XML are made
+    from (the generated C, the interface, the FMI version and kind), as {8-4-4-4-12}."""
     h = hashlib.sha256(f"fmi{fmi} {kind}".encode())
+    for group in (iface.inputs, iface.outputs, iface.constants):
+        h.update("\0".join(sorted(group)).encode() + b"\1")
     for name in sorted(files):
         h.update(name.encode() + b"\0" + files[name].encode() + b"\0")
     x = h.hexdigest()
@@ -126,7 +130,7 @@ def export_plan(plan: SimPlan, iface: Interface, output: Path, *, fmi: int = 2,
         raise error("E501", f"`{plan.name}` has no continuous states: an FMU of it is not "
                     "supported", None, help="FMUs need at least one state (der() of a variable)")
     files = generate(plan)
-    token = _token(files, fmi, kind)
+    token = _token(files, fmi, kind, iface)
     files["fmu_info.c"] = info_source(token, input_indices(plan, iface),
                                       constant_indices(plan, iface))
     ident = model_identifier(plan.name)

@@ -109,13 +109,15 @@ def test_fmpy_drives_the_load_torque_input(fmu, tmp_path, fmi):
     assert high_a[0] == 0.0 and np.array_equal(high_a[1:], expected)
 
 
-def test_fmpy_input_signal_with_simulate_fmu(fmu):
-    """FMPy's own input handling (a table with steps) through simulate_fmu."""
+@pytest.mark.parametrize("kind", ["CoSimulation", "ModelExchange"])
+def test_fmpy_input_signal_with_simulate_fmu(fmu, kind):
+    """FMPy's own input handling (a table with steps) through simulate_fmu; in model exchange
+    the step of the input crosses the event indicator of `tau > 2`."""
     path = fmu(MODEL, 2, "both")
     signal = np.array([(0.0, 1.0), (1.0, 1.0), (1.0, 3.0), (2.0, 3.0), (2.0, -1.0),
                        (3.0, -1.0)], dtype=[("time", float), ("tau", float)])
-    res = simulate_fmu(str(path), stop_time=3.0, output_interval=0.01, input=signal,
-                       output=["w", "high"])
+    res = simulate_fmu(str(path), fmi_type=kind, stop_time=3.0, output_interval=0.01,
+                       input=signal, output=["w", "high"])
     assert np.max(np.abs(res["w"] - exact_w(res["time"]))) < 2e-3  # steps at grid points
     assert res["high"][np.searchsorted(res["time"], 1.5)] == 1.0
     assert res["high"][-1] == 0.0
