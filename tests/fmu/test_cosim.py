@@ -42,6 +42,24 @@ def tau_at(t: float) -> float:
     return [tau for start, tau in PHASES if t >= start - 1e-12][-1]
 
 
+# FMPy's varargs logger proxy (fmpy.logging) keeps the last Python logger it was given in a
+# global, which its default callbacks call too: every logger handed to it stays alive here,
+# and the default one is handed back after each test (else a later FMU's message calls a
+# freed callback).
+_LOGGERS: list[object] = []
+
+
+@pytest.fixture(autouse=True)
+def _restore_fmpy_logger():
+    yield
+    from fmpy.fmi1 import printLogMessage
+    from fmpy.logging import addLoggerProxy
+    cb = fmi2CallbackFunctions()
+    cb.logger = fmi2CallbackLoggerTYPE(printLogMessage)
+    _LOGGERS.append(cb)
+    addLoggerProxy(ctypes.byref(cb))
+
+
 class Log:
     """Collects the messages an FMU logs (FMI 2 through FMPy's varargs proxy, FMI 3 plain)."""
 
@@ -61,6 +79,7 @@ class Log:
         cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
         addLoggerProxy(ctypes.byref(cb))  # formats the varargs message
         self._cb = cb
+        _LOGGERS.append((self._keep, cb))
         return cb
 
     def fmi3(self, env, status, category, message) -> None:
