@@ -166,37 +166,51 @@ class ContextBuilder:
         if len(b.matrix) != n * n or len(b.rhs) != n:
             raise CodegenError(f"linear system for {b.targets}: matrix/rhs size mismatch")
         st = self.storage
-        a_off, b_off = st.alloc(n * n), st.alloc(n)
         zero = [e == _ZERO for e in b.matrix]
-        if any(zero):
-            seq.raw(f"for (int32_t k = 0; k < {n * n}; k++) w[{a_off} + k] = 0.0;", uses=("w",))
-        for k, e in enumerate(b.matrix):
-            if not zero[k]:
-                seq.assign(st.w(a_off + k), e)
-        for i, e in enumerate(b.rhs):
-            seq.assign(st.w(b_off + i), e)
-        solve = "hlc_dense_solve_mixed" if b.mixed else "hlc_dense_solve"
-        call = f"{solve}({n}, w + {a_off}, w + {b_off})"
-        if n > 1 and self._is_event_constant(b.matrix):  # factor once per event, substitute
+        b_off = st.alloc(n)
+        decl: list[str] = []
+        if n > 1 and not all(zero) and self._is_event_constant(b.matrix):
+            # factored once per event, then substituted: only the structural nonzeros are
+            # assembled and compared with the factored ones (hlc_dense_solve_cached_nz)
+            nonzeros = [k for k in range(n * n) if not zero[k]]
+            vals = st.alloc(len(nonzeros))
+            for q, k in enumerate(nonzeros):
+                seq.assign(st.w(vals + q), b.matrix[k])
             key = (b.matrix, b.mixed)
             if key not in self.lu_caches:  # shared by the rhs and its Jacobian tangent
-                self.lu_caches[key] = st.alloc(7 + 5 * n * n + 4 * n)  # HLC_LU_CACHE_WORK
+                self.lu_caches[key] = st.alloc(7 + 5 * n * n + 4 * n + len(nonzeros))
             # a Jacobian tangent: most column groups leave a system's right-hand side 0
             flags = " | ".join(f for f, on in (("HLC_SOLVE_MIXED", b.mixed),
                                                ("HLC_SOLVE_ZERO_RHS", seq.name == "tan")) if on)
-            call = (f"hlc_dense_solve_cached({n}, w + {a_off}, w + {b_off}, {flags or '0'}, "
-                    f"w + {self.lu_caches[key]})")
-        seq.raw(f"if ({call} != 0)",
-                "  return hlc_set_error(e->d, 1, \"singular linear system solving for %s at "
-                f"t = %.17g\", {c_string(self._label(b.targets))}, (double)e->t);",
-                uses=("w",))
+            pos = f"hlcg_pos{self.lu_caches[key]}"
+            decl.append(f"static const int32_t {pos}[] = {{{', '.join(map(str, nonzeros))}}};")
+            call = (f"hlc_dense_solve_cached_nz({n}, {len(nonzeros)}, {pos}, w + {vals}, "
+                    f"w + {b_off}, {flags or '0'}, w + {self.lu_caches[key]})")
+        else:
+            a_off = st.alloc(n * n)
+            if any(zero):
+                seq.raw(f"for (int32_t k = 0; k < {n * n}; k++) w[{a_off} + k] = 0.0;",
+                        uses=("w",))
+            for k, e in enumerate(b.matrix):
+                if not zero[k]:
+                    seq.assign(st.w(a_off + k), e)
+            solve = "hlc_dense_solve_mixed" if b.mixed else "hlc_dense_solve"
+            call = f"{solve}({n}, w + {a_off}, w + {b_off})"
+        for i, e in enumerate(b.rhs):
+            seq.assign(st.w(b_off + i), e)
+        solve = [f"if ({call} != 0)",
+                 "  return hlc_set_error(e->d, 1, \"singular linear system solving for %s at "
+                 f"t = %.17g\", {c_string(self._label(b.targets))}, (double)e->t);"]
+        if decl:  # a block of its own: the position table is local to it
+            solve = ["{", *decl, *solve, "}"]
+        seq.raw(*solve, uses=("w",))
         for i, t in enumerate(b.targets):
             seq.assign(t, se.Symbol(st.w(b_off + i)))
 
     def _is_event_constant(self, exprs: Any) -> bool:
         """True if `exprs` read only parameters, discrete values, relations, pre() and names
         assigned from those: values that change only at events. (Only a hint for caching:
-        hlc_dense_solve_cached compares the matrix with the one it factored.)"""
+        hlc_dense_solve_cached_nz compares the matrix with the one it factored.)"""
         access = self.storage.access
         for e in exprs:
             for s in e.free_symbols:

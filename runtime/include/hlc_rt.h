@@ -494,6 +494,12 @@ int hlc_dense_solve_mixed(int32_t n, hlc_real *A, hlc_real *b);
 enum { HLC_SOLVE_MIXED = 1, HLC_SOLVE_ZERO_RHS = 2 };
 int hlc_dense_solve_cached(int32_t n, const hlc_real *A, hlc_real *b, int flags,
                            hlc_real *cache);
+/* The same for a matrix given by its structural nonzeros: vals[q] at the row-major position
+ * pos[q] (every other entry 0; pos fixed for a cache). Only the nnz values are compared with
+ * the factored ones, so a large sparse system costs O(nnz) per call, not O(n*n). The cache
+ * needs HLC_LU_CACHE_WORK(n) + nnz doubles. */
+int hlc_dense_solve_cached_nz(int32_t n, int32_t nnz, const int32_t *pos, const hlc_real *vals,
+                              hlc_real *b, int flags, hlc_real *cache);
 
 /* Callback of an equation system: out = F(z) (residuals) or out = dF/dz (row-major n x n) at
  * the iterate z, evaluated with the context e. Returns 0, or the model's error code. */

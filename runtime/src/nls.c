@@ -203,12 +203,12 @@ static inline lu_view lu_layout(int32_t n, hlc_real *c) {
   return v;
 }
 
-static void lu_factor(int32_t n, const hlc_real *A0, hlc_real *c, int deficient_ok) {
+/* Factor the matrix the caller has put into the cache's A. */
+static void lu_factor(int32_t n, hlc_real *c, int deficient_ok) {
   size_t nn = (size_t)n * (size_t)n;
   lu_view v = lu_layout(n, c);
   hlc_real *LU = v.LU, *piv = v.piv, *perm = v.perm;
-  memcpy(v.A, A0, sizeof(hlc_real) * nn);
-  memcpy(LU, A0, sizeof(hlc_real) * nn);
+  memcpy(LU, v.A, sizeof(hlc_real) * nn);
   c[0] = 1.0;
   c[2] = n;
   c[4] = 0;
@@ -325,17 +325,44 @@ static inline hlc_real u_row(const lu_view *v, int32_t n, int32_t k, const hlc_r
   return s == 0 ? u_row_dense(v->LU, n, k, y, yk) : s;
 }
 
+/* b = 0 with HLC_SOLVE_ZERO_RHS and a cached regular (or consistent) matrix: z = 0 at once. A
+ * Jacobian tangent, whose matrix the rhs evaluation before it has solved with, need not even
+ * compare it. */
+static int zero_rhs_shortcut(int32_t n, const hlc_real *b, int flags, const hlc_real *c) {
+  if (!((flags & HLC_SOLVE_ZERO_RHS) && c[0] == 1.0 && c[1] <= 0 && c[4] == 1.0)) return 0;
+  int32_t i = 0;
+  while (i < n && b[i] == 0) i++;
+  return i == n;
+}
+
+static int lu_substitute(int32_t n, hlc_real *b, hlc_real *c);
+
 int hlc_dense_solve_cached(int32_t n, const hlc_real *A0, hlc_real *b, int flags, hlc_real *c) {
   size_t nn = (size_t)n * (size_t)n;
-  if ((flags & HLC_SOLVE_ZERO_RHS) && c[0] == 1.0 && c[1] <= 0 && c[4] == 1.0) {
-    /* b = 0 -> z = 0, whatever the (regular or consistent) matrix: a Jacobian tangent, whose
-     * matrix the rhs evaluation before it has solved with, need not even compare it */
-    int32_t i = 0;
-    while (i < n && b[i] == 0) i++;
-    if (i == n) return 0;
+  if (zero_rhs_shortcut(n, b, flags, c)) return 0;
+  if (c[0] != 1.0 || memcmp(c + LU_HEAD, A0, sizeof(hlc_real) * nn) != 0) {
+    memcpy(c + LU_HEAD, A0, sizeof(hlc_real) * nn);
+    lu_factor(n, c, (flags & HLC_SOLVE_MIXED) != 0);
   }
-  if (c[0] != 1.0 || memcmp(c + LU_HEAD, A0, sizeof(hlc_real) * nn) != 0)
-    lu_factor(n, A0, c, (flags & HLC_SOLVE_MIXED) != 0);
+  return lu_substitute(n, b, c);
+}
+
+int hlc_dense_solve_cached_nz(int32_t n, int32_t nnz, const int32_t *pos, const hlc_real *vals,
+                              hlc_real *b, int flags, hlc_real *c) {
+  hlc_real *kept = c + HLC_LU_CACHE_WORK(n);
+  if (zero_rhs_shortcut(n, b, flags, c)) return 0;
+  if (c[0] != 1.0 || memcmp(kept, vals, sizeof(hlc_real) * (size_t)nnz) != 0) {
+    hlc_real *A = c + LU_HEAD;
+    memset(A, 0, sizeof(hlc_real) * (size_t)n * (size_t)n);
+    for (int32_t q = 0; q < nnz; q++) A[pos[q]] = vals[q];
+    memcpy(kept, vals, sizeof(hlc_real) * (size_t)nnz);
+    lu_factor(n, c, (flags & HLC_SOLVE_MIXED) != 0);
+  }
+  return lu_substitute(n, b, c);
+}
+
+/* The substitution with the cached factors (see the cache layout above). */
+static int lu_substitute(int32_t n, hlc_real *b, hlc_real *c) {
   int status = (int)c[1];
   if (status > 0) return status;
   lu_view v = lu_layout(n, c);

@@ -1,4 +1,5 @@
-/* lu_cache_check.c -- hlc_dense_solve_cached against hlc_dense_solve(_mixed): random small
+/* lu_cache_check.c -- hlc_dense_solve_cached and hlc_dense_solve_cached_nz (the matrix as its
+ * values on a fixed structural pattern) against hlc_dense_solve(_mixed): random small
  * sparse systems (regular, rank-deficient consistent and inconsistent, singular), several
  * right-hand sides per matrix, the matrix sometimes unchanged and sometimes changed between
  * calls. The results must be bit-identical (even the sign of a zero) and the return codes
@@ -24,8 +25,17 @@ int main(void) {
     int n = 1 + rnd(NMAX), mixed = trial % 2, zero_flag = (trial / 2) % 2;
     int flags = (mixed ? HLC_SOLVE_MIXED : 0);
     hlc_real *cache = calloc(HLC_LU_CACHE_WORK(n), sizeof(hlc_real));
-    hlc_real A[NMAX * NMAX], A2[NMAX * NMAX], b[NMAX], b2[NMAX], b3[NMAX];
-    if (!cache) return 2;
+    hlc_real *cache_nz = calloc(HLC_LU_CACHE_WORK(n) + NMAX * NMAX, sizeof(hlc_real));
+    hlc_real A[NMAX * NMAX], A2[NMAX * NMAX], b[NMAX], b2[NMAX], b3[NMAX], b4[NMAX];
+    hlc_real vals[NMAX * NMAX];
+    int32_t pos[NMAX * NMAX], nnz = 0;
+    int pattern[NMAX * NMAX];
+    if (!cache || !cache_nz) return 2;
+    for (int q = 0; q < n * n; q++) { /* the structural nonzeros of this trial's matrices */
+      pattern[q] = rnd(5) != 0;
+      if (pattern[q]) pos[nnz++] = q;
+    }
+    if (nnz == 0) pos[nnz++] = 0, pattern[0] = 1;
     for (int rep = 0; rep < 3; rep++) {
       if (rep == 0 || rnd(2)) { /* a new matrix, or the same one again */
         for (int q = 0; q < n * n; q++) A[q] = rnd(4) == 0 ? 0.0 : (hlc_real)(rnd(5) - 2);
@@ -38,6 +48,9 @@ int main(void) {
           for (int k = 0; k < n; k++) A[k * n + j] = A[k * n + i];
         }
         if (trial % 97 == 0) A[rnd(n * n)] = 0.5 * (hlc_real)(rnd(3) - 1) / 0.0; /* inf, nan */
+        for (int q = 0; q < n * n; q++)
+          if (!pattern[q]) A[q] = 0.0;
+        for (int q = 0; q < nnz; q++) vals[q] = A[pos[q]];
       }
       for (int r = 0; r < 3; r++) {
         for (int i = 0; i < n; i++) b[i] = (hlc_real)(rnd(7) - 3) * (rnd(9) == 0 ? -0.0 : 1.0);
@@ -50,20 +63,26 @@ int main(void) {
         if (zero_flag && rnd(2)) { /* a tangent after the rhs: the same matrix, b = 0 */
           memcpy(b3, b, sizeof b);
           hlc_dense_solve_cached(n, A, b3, flags, cache);
+          memcpy(b3, b, sizeof b);
+          hlc_dense_solve_cached_nz(n, nnz, pos, vals, b3, flags, cache_nz);
           for (int i = 0; i < n; i++) b[i] = 0.0;
           f |= HLC_SOLVE_ZERO_RHS;
         }
         memcpy(A2, A, sizeof A);
         memcpy(b2, b, sizeof b);
         memcpy(b3, b, sizeof b);
+        memcpy(b4, b, sizeof b);
         int r1 = mixed ? hlc_dense_solve_mixed(n, A2, b2) : hlc_dense_solve(n, A2, b2);
         int r2 = hlc_dense_solve_cached(n, A, b3, f, cache);
+        int r3 = hlc_dense_solve_cached_nz(n, nnz, pos, vals, b4, f, cache_nz);
         int differ = 0;
         for (int i = 0; i < n && r1 == 0; i++)
-          if (f & HLC_SOLVE_ZERO_RHS ? !(b2[i] == b3[i]) : memcmp(&b2[i], &b3[i], sizeof b[i]))
+          if (f & HLC_SOLVE_ZERO_RHS ? !(b2[i] == b3[i] && b2[i] == b4[i])
+                                     : memcmp(&b2[i], &b3[i], sizeof b[i]) ||
+                                           memcmp(&b2[i], &b4[i], sizeof b[i]))
             differ = 1;
         cases++;
-        if (r1 != r2 || differ) {
+        if (r1 != r2 || r1 != r3 || differ) {
           if (++bad <= 5)
             printf("mismatch: trial %d n %d mixed %d flags %d: rc %d vs %d%s\n", trial, n,
                    mixed, f, r1, r2, differ ? ", different solution" : "");
@@ -71,6 +90,7 @@ int main(void) {
       }
     }
     free(cache);
+    free(cache_nz);
   }
   if (bad) {
     printf("%ld of %ld cases differ\n", bad, cases);
