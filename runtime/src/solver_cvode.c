@@ -178,6 +178,17 @@ static int jac_sparse(sunrealtype t, N_Vector y, N_Vector fy, SUNMatrix J, void 
 }
 
 #ifdef HLC_HAVE_KLU
+/* CVodeReInit (at every event) re-initializes the linear solver, and KLU's initialize drops
+ * its symbolic analysis: the next setup would run colamd and a full factorization again. The
+ * pattern never changes, so this initialize keeps both, and the next setup refactors with the
+ * kept pivot order (KLU itself factors afresh when its condition estimate degrades). */
+static int klu_initialize_keep(SUNLinearSolver S) {
+  SUNLinearSolverContent_KLU c = (SUNLinearSolverContent_KLU)S->content;
+  if (!c->symbolic || !c->numeric) c->first_factorize = 1;
+  c->last_flag = 0;
+  return 0;
+}
+
 /* Greedy colouring of columns: two columns sharing a row never get the same group. */
 static int build_groups(sim *s) {
   int32_t n = s->n;
@@ -557,6 +568,7 @@ static int sim_setup_solver(sim *s, const hlc_sim_options *opt) {
     if (!s->A) return -1;
     load_pattern(s, s->A);
     s->LS = SUNLinSol_KLU(s->y, s->A, s->ctx);
+    if (s->LS) s->LS->ops->initialize = klu_initialize_keep;
     st->linear_solver = "klu";
     if (!m->jacobian) {
       s->ytmp = N_VNew_Serial(s->n, s->ctx);
