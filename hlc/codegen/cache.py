@@ -44,7 +44,8 @@ def digest(parts: Iterable[bytes | str]) -> str:
 
 
 def entry_dir(key: str, root: Path | None = None) -> Path:
-    return (root or cache_root()) / key[:2] / key
+    """The entry's folder, always absolute: the compilers run inside it (cwd)."""
+    return Path(root or cache_root()).absolute() / key[:2] / key
 
 
 def _owner_alive(lock: Path) -> bool:

@@ -6,6 +6,7 @@ import json
 import os
 import subprocess
 import time
+from pathlib import Path
 
 import pytest
 
@@ -66,6 +67,14 @@ def test_stale_lock_of_a_dead_process_is_broken(tmp_path):
         entry.mark_ready("ok")
     with locked_entry(key, root=tmp_path, timeout=5) as entry:
         assert entry.hit
+
+
+def test_a_relative_cache_root_gives_absolute_entries(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    path = entry_dir(digest(["relative"]), Path("cache"))
+    assert path.is_absolute() and path.is_relative_to(tmp_path / "cache")
+    monkeypatch.setenv("XDG_CACHE_HOME", "xdg")
+    assert entry_dir(digest(["relative"])).is_relative_to(tmp_path / "xdg" / "hlc" / "build")
 
 
 def test_a_live_lock_times_out_with_e605(tmp_path):
