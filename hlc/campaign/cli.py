@@ -97,7 +97,8 @@ def _run(args: argparse.Namespace) -> int:
         raise CampaignError("-j must be at least 1")
     r = run_campaign(args.file, args.output, jobs=args.jobs, scheduler=args.scheduler,
                      db=args.db, progress=not args.quiet, report=not args.no_report)
-    print(f"hlc: campaign {r.folder}: {len(r.ran)} case(s) run, {len(r.kept)} kept from an "
+    done = "FMU(s) written" if r.artifact == "fmu" else "case(s) run"
+    print(f"hlc: campaign {r.folder}: {len(r.ran)} {done}, {len(r.kept)} kept from an "
           f"earlier run, {len(r.failed)} failed")
     if not args.no_report:
         print(f"hlc: report: {(r.folder / 'report' / 'report.html').resolve()}")

@@ -48,6 +48,7 @@ class RunReport:
     ran: list[str]
     kept: list[str]
     failed: list[str]
+    artifact: str = "exe"  # "fmu": the cases were written as FMUs, not run
 
 
 def sha256(path: Path) -> str:
@@ -139,7 +140,7 @@ def run_campaign(path: Path, out: Path | None = None, *, jobs: int = 0,
         from hlc.campaign.report import write_report
         write_report(folder)
     failed = [n for n, c in manifest["cases"].items() if c["status"] == "failed"]
-    return RunReport(folder, pending, kept, failed)
+    return RunReport(folder, pending, kept, failed, mi.build["artifact"])
 
 
 def _check_folder(folder: Path, mi: ModelInput) -> None:

@@ -32,7 +32,8 @@ def test_every_case_gets_its_fmu(toolchain, campaign):
     with campaign.open("a") as f:
         f.write('\n[build]\nartifact = "fmu"\nfmi = 2\nkind = "both"\n')
     out = campaign.parent / "out"
-    run_campaign(campaign, out, progress=False, report=False)
+    r = run_campaign(campaign, out, progress=False, report=False)
+    assert r.artifact == "fmu" and len(r.ran) > 0  # the CLI says "N FMU(s) written"
     man = json.loads((out / "manifest.json").read_text())
     assert man["complete"] and man["fmu"]["kind"] == "both" and "bin/MiniLine.fmu" in man["fmu"]
     case = out / "cases" / "break_20C_nominal"
