@@ -171,20 +171,20 @@ class ContextBuilder:
         decl: list[str] = []
         if n > 1 and not all(zero) and self._is_event_constant(b.matrix):
             # factored once per event, then substituted: only the structural nonzeros are
-            # assembled and compared with the factored ones (hlc_dense_solve_cached_nz)
+            # assembled and compared with the factored ones (hlc_dense_solve_cached)
             nonzeros = [k for k in range(n * n) if not zero[k]]
             vals = st.alloc(len(nonzeros))
             for q, k in enumerate(nonzeros):
                 seq.assign(st.w(vals + q), b.matrix[k])
             key = (b.matrix, b.mixed)
             if key not in self.lu_caches:  # shared by the rhs and its Jacobian tangent
-                self.lu_caches[key] = st.alloc(7 + 5 * n * n + 4 * n + len(nonzeros))
+                self.lu_caches[key] = st.alloc(7 + 5 * n * n + 4 * n + len(nonzeros))  # HLC_LU_CACHE_WORK
             # a Jacobian tangent: most column groups leave a system's right-hand side 0
             flags = " | ".join(f for f, on in (("HLC_SOLVE_MIXED", b.mixed),
                                                ("HLC_SOLVE_ZERO_RHS", seq.name == "tan")) if on)
             pos = f"hlcg_pos{self.lu_caches[key]}"
             decl.append(f"static const int32_t {pos}[] = {{{', '.join(map(str, nonzeros))}}};")
-            call = (f"hlc_dense_solve_cached_nz({n}, {len(nonzeros)}, {pos}, w + {vals}, "
+            call = (f"hlc_dense_solve_cached({n}, {len(nonzeros)}, {pos}, w + {vals}, "
                     f"w + {b_off}, {flags or '0'}, w + {self.lu_caches[key]})")
         else:
             a_off = st.alloc(n * n)
@@ -210,7 +210,7 @@ class ContextBuilder:
     def _is_event_constant(self, exprs: Any) -> bool:
         """True if `exprs` read only parameters, discrete values, relations, pre() and names
         assigned from those: values that change only at events. (Only a hint for caching:
-        hlc_dense_solve_cached_nz compares the matrix with the one it factored.)"""
+        hlc_dense_solve_cached compares the matrix with the one it factored.)"""
         access = self.storage.access
         for e in exprs:
             for s in e.free_symbols:

@@ -479,27 +479,24 @@ int hlc_dense_solve(int32_t n, hlc_real *A, hlc_real *b);
  * the basic solution with its undetermined unknowns (the last columns) 0. */
 int hlc_dense_solve_mixed(int32_t n, hlc_real *A, hlc_real *b);
 
-/* Doubles of work space hlc_dense_solve_cached needs for an n x n system. */
-#define HLC_LU_CACHE_WORK(n) (7 + 5 * (size_t)(n) * (size_t)(n) + 4 * (size_t)(n))
+/* Doubles of work space hlc_dense_solve_cached needs for an n x n system with nnz structural
+ * nonzeros. */
+#define HLC_LU_CACHE_WORK(n, nnz) (7 + 5 * (size_t)(n) * (size_t)(n) + 4 * (size_t)(n) + (size_t)(nnz))
 
 /* hlc_dense_solve (flags 0) or hlc_dense_solve_mixed (flags HLC_SOLVE_MIXED) for a matrix that
- * rarely changes (it depends on parameters and discrete values only): A is not modified; its LU
- * factorization is kept in `cache` (HLC_LU_CACHE_WORK(n) doubles of d->work, zero-initialised)
- * and reused, with only forward and back substitution, while A is bit-identical to the matrix
- * it was computed from. The result and the return code are bit-identical to the uncached solve.
+ * rarely changes (it depends on parameters and discrete values only), given by its structural
+ * nonzeros: vals[q] at the row-major position pos[q], every other entry 0 (pos fixed for a
+ * cache). The LU factorization is kept in `cache` (HLC_LU_CACHE_WORK(n, nnz) doubles of
+ * d->work, zero-initialised) and reused, with only forward and back substitution, while the
+ * nnz values are bit-identical to those it was computed from: O(nnz) per call to check, not
+ * O(n*n). The result and the return code are bit-identical to the uncached solve.
  * With HLC_SOLVE_ZERO_RHS, b = 0 returns at once (the solution 0; only the sign of a zero may
- * differ) if the cached matrix is regular (or consistent), without comparing A: for Jacobian
+ * differ) if the cached matrix is regular (or consistent), without comparing it: for Jacobian
  * tangents (most of which do not reach a given system), whose matrix the rhs evaluation just
  * before has solved with. */
 enum { HLC_SOLVE_MIXED = 1, HLC_SOLVE_ZERO_RHS = 2 };
-int hlc_dense_solve_cached(int32_t n, const hlc_real *A, hlc_real *b, int flags,
-                           hlc_real *cache);
-/* The same for a matrix given by its structural nonzeros: vals[q] at the row-major position
- * pos[q] (every other entry 0; pos fixed for a cache). Only the nnz values are compared with
- * the factored ones, so a large sparse system costs O(nnz) per call, not O(n*n). The cache
- * needs HLC_LU_CACHE_WORK(n) + nnz doubles. */
-int hlc_dense_solve_cached_nz(int32_t n, int32_t nnz, const int32_t *pos, const hlc_real *vals,
-                              hlc_real *b, int flags, hlc_real *cache);
+int hlc_dense_solve_cached(int32_t n, int32_t nnz, const int32_t *pos, const hlc_real *vals,
+                           hlc_real *b, int flags, hlc_real *cache);
 
 /* Callback of an equation system: out = F(z) (residuals) or out = dF/dz (row-major n x n) at
  * the iterate z, evaluated with the context e. Returns 0, or the model's error code. */

@@ -166,13 +166,14 @@ int hlc_dense_solve_mixed(int32_t n, hlc_real *A, hlc_real *b) { return dense_so
 /* factor once, substitute many times (systems whose matrix changes only at events)           */
 /* ------------------------------------------------------------------------------------------ */
 
-/* Cache layout (HLC_LU_CACHE_WORK(n) doubles of d->work, zero-initialised = empty):
+/* Cache layout (HLC_LU_CACHE_WORK(n, nnz) doubles of d->work, zero-initialised = empty):
  *   [0] 1 once filled   [1] status   [2] rank   [3] amax   [4] 1 if LU is finite   [5] spare
- *   doubles: A (the matrix it was factored from), LU (the eliminated matrix with the multipliers
+ *   doubles: A (the dense matrix it was factored from), LU (the eliminated matrix with the multipliers
  *   below the diagonal), piv[n] (the row swapped with k at step k), perm[n] (the column order),
  *   z[n] (scratch), lval[n*n], uval[n*n];
  *   then int32: lptr[n+1], lidx[n*n], uptr[n+1], uidx[n*n]: the nonzero multipliers of each
- *   column of L and the nonzero entries right of the diagonal of each row of U.
+ *   column of L and the nonzero entries right of the diagonal of each row of U;
+ *   at HLC_LU_CACHE_WORK(n, 0): the nnz values A was scattered from (compared at each call).
  * status: 0 regular, -1 deficient (basic solution), > 0 the failure code of dense_solve, which
  * depends on A only. The substitution repeats dense_solve's operations on b in the same order,
  * skipping only products with a zero factor (dense_solve skips zero multipliers itself; a row of
@@ -337,19 +338,9 @@ static int zero_rhs_shortcut(int32_t n, const hlc_real *b, int flags, const hlc_
 
 static int lu_substitute(int32_t n, hlc_real *b, hlc_real *c);
 
-int hlc_dense_solve_cached(int32_t n, const hlc_real *A0, hlc_real *b, int flags, hlc_real *c) {
-  size_t nn = (size_t)n * (size_t)n;
-  if (zero_rhs_shortcut(n, b, flags, c)) return 0;
-  if (c[0] != 1.0 || memcmp(c + LU_HEAD, A0, sizeof(hlc_real) * nn) != 0) {
-    memcpy(c + LU_HEAD, A0, sizeof(hlc_real) * nn);
-    lu_factor(n, c, (flags & HLC_SOLVE_MIXED) != 0);
-  }
-  return lu_substitute(n, b, c);
-}
-
-int hlc_dense_solve_cached_nz(int32_t n, int32_t nnz, const int32_t *pos, const hlc_real *vals,
-                              hlc_real *b, int flags, hlc_real *c) {
-  hlc_real *kept = c + HLC_LU_CACHE_WORK(n);
+int hlc_dense_solve_cached(int32_t n, int32_t nnz, const int32_t *pos, const hlc_real *vals,
+                           hlc_real *b, int flags, hlc_real *c) {
+  hlc_real *kept = c + HLC_LU_CACHE_WORK(n, 0); /* the values it was factored from */
   if (zero_rhs_shortcut(n, b, flags, c)) return 0;
   if (c[0] != 1.0 || memcmp(kept, vals, sizeof(hlc_real) * (size_t)nnz) != 0) {
     hlc_real *A = c + LU_HEAD;

@@ -1,5 +1,5 @@
-/* lu_cache_check.c -- hlc_dense_solve_cached and hlc_dense_solve_cached_nz (the matrix as its
- * values on a fixed structural pattern) against hlc_dense_solve(_mixed): random small
+/* lu_cache_check.c -- hlc_dense_solve_cached (the matrix as its values on a fixed structural
+ * pattern) against hlc_dense_solve(_mixed): random small
  * sparse systems (regular, rank-deficient consistent and inconsistent, singular), several
  * right-hand sides per matrix, the matrix sometimes unchanged and sometimes changed between
  * calls. The results must be bit-identical (even the sign of a zero) and the return codes
@@ -24,13 +24,12 @@ int main(void) {
   for (int trial = 0; trial < 20000; trial++) {
     int n = 1 + rnd(NMAX), mixed = trial % 2, zero_flag = (trial / 2) % 2;
     int flags = (mixed ? HLC_SOLVE_MIXED : 0);
-    hlc_real *cache = calloc(HLC_LU_CACHE_WORK(n), sizeof(hlc_real));
-    hlc_real *cache_nz = calloc(HLC_LU_CACHE_WORK(n) + NMAX * NMAX, sizeof(hlc_real));
-    hlc_real A[NMAX * NMAX], A2[NMAX * NMAX], b[NMAX], b2[NMAX], b3[NMAX], b4[NMAX];
+    hlc_real *cache = calloc(HLC_LU_CACHE_WORK(n, NMAX * NMAX), sizeof(hlc_real));
+    hlc_real A[NMAX * NMAX], A2[NMAX * NMAX], b[NMAX], b2[NMAX], b3[NMAX];
     hlc_real vals[NMAX * NMAX];
     int32_t pos[NMAX * NMAX], nnz = 0;
     int pattern[NMAX * NMAX];
-    if (!cache || !cache_nz) return 2;
+    if (!cache) return 2;
     for (int q = 0; q < n * n; q++) { /* the structural nonzeros of this trial's matrices */
       pattern[q] = rnd(5) != 0;
       if (pattern[q]) pos[nnz++] = q;
@@ -62,27 +61,21 @@ int main(void) {
         int f = flags;
         if (zero_flag && rnd(2)) { /* a tangent after the rhs: the same matrix, b = 0 */
           memcpy(b3, b, sizeof b);
-          hlc_dense_solve_cached(n, A, b3, flags, cache);
-          memcpy(b3, b, sizeof b);
-          hlc_dense_solve_cached_nz(n, nnz, pos, vals, b3, flags, cache_nz);
+          hlc_dense_solve_cached(n, nnz, pos, vals, b3, flags, cache);
           for (int i = 0; i < n; i++) b[i] = 0.0;
           f |= HLC_SOLVE_ZERO_RHS;
         }
         memcpy(A2, A, sizeof A);
         memcpy(b2, b, sizeof b);
         memcpy(b3, b, sizeof b);
-        memcpy(b4, b, sizeof b);
         int r1 = mixed ? hlc_dense_solve_mixed(n, A2, b2) : hlc_dense_solve(n, A2, b2);
-        int r2 = hlc_dense_solve_cached(n, A, b3, f, cache);
-        int r3 = hlc_dense_solve_cached_nz(n, nnz, pos, vals, b4, f, cache_nz);
+        int r2 = hlc_dense_solve_cached(n, nnz, pos, vals, b3, f, cache);
         int differ = 0;
         for (int i = 0; i < n && r1 == 0; i++)
-          if (f & HLC_SOLVE_ZERO_RHS ? !(b2[i] == b3[i] && b2[i] == b4[i])
-                                     : memcmp(&b2[i], &b3[i], sizeof b[i]) ||
-                                           memcmp(&b2[i], &b4[i], sizeof b[i]))
+          if (f & HLC_SOLVE_ZERO_RHS ? !(b2[i] == b3[i]) : memcmp(&b2[i], &b3[i], sizeof b[i]))
             differ = 1;
         cases++;
-        if (r1 != r2 || r1 != r3 || differ) {
+        if (r1 != r2 || differ) {
           if (++bad <= 5)
             printf("mismatch: trial %d n %d mixed %d flags %d: rc %d vs %d%s\n", trial, n,
                    mixed, f, r1, r2, differ ? ", different solution" : "");
@@ -90,7 +83,6 @@ int main(void) {
       }
     }
     free(cache);
-    free(cache_nz);
   }
   if (bad) {
     printf("%ld of %ld cases differ\n", bad, cases);
