@@ -1,8 +1,7 @@
-"""Fixtures for the codegen tests: a session-wide build cache and the toolchain (or a skip)."""
+"""Fixtures for the codegen tests: a session-wide build cache (the toolchain: tests/conftest.py)."""
 
 from __future__ import annotations
 
-import os
 import sys
 from pathlib import Path
 
@@ -17,18 +16,6 @@ from handplans import WARN  # noqa: E402
 def cache_root(tmp_path_factory) -> Path:
     """A private build cache for the session (the user's ~/.cache stays untouched)."""
     return tmp_path_factory.mktemp("hlc-build-cache")
-
-
-@pytest.fixture(scope="session")
-def toolchain():
-    from hlc.codegen.build import find_toolchain
-    from hlc.diagnostics import HlcError
-    try:
-        return find_toolchain()
-    except HlcError as exc:
-        if os.environ.get("CI"):  # in CI a missing toolchain is a failure, not a skip
-            pytest.fail(str(exc))
-        pytest.skip(str(exc))
 
 
 @pytest.fixture(scope="session")
