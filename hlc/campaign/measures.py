@@ -5,9 +5,9 @@ it with a statistic (max, min, max_abs, mean, mean_abs, final, initial, std, ran
 the RMS deviation from the signal's straight-line trend over the window, i.e. how much it
 oscillates about a slowly varying level, first_time: the first time the signal is nonzero,
 e.g. a monitor's trip, or last_time: the last time it is nonzero, e.g. when the drive stopped).
-A check compares
-that value with its limit (`op` one of <= < >= > ==); a check whose value cannot be computed
-(a missing signal, an empty window, a signal that never becomes nonzero) fails.
+A check compares that value with its limit (`op` one of <= < >= > ==); a check whose value
+cannot be computed (a missing signal, an empty window, a signal that never becomes nonzero)
+fails.
 """
 
 from __future__ import annotations
