@@ -313,7 +313,7 @@ int hlc_event_iteration(hlc_data *d, hlc_real t, int max_passes, char *msg, size
                         long *passes);
 
 /* --- solver_cvode.c -------------------------------------------------------------------------- */
-enum { HLC_LINSOL_AUTO = 0, HLC_LINSOL_DENSE = 1, HLC_LINSOL_SPARSE = 2 };
+enum { HLC_LINSOL_AUTO = 0, HLC_LINSOL_DENSE = 1, HLC_LINSOL_SPARSE = 2, HLC_LINSOL_BAND = 3 };
 
 typedef struct hlc_sim_options {
   hlc_experiment run;       /* used as given: start from hlc_sim_options_default */

@@ -2,8 +2,8 @@
  * hlc_sun_compat.h -- the few SUNDIALS 6.x / 7.x differences, in one place.
  *
  * Runtime code uses only the names that exist in both (sunrealtype, sunindextype,
- * sunbooleantype, SUN_RCONST, SUN_UNIT_ROUNDOFF, CVode*, SUNDenseMatrix, SUNSparseMatrix,
- * SUNLinSol_Dense/KLU) plus the macros below. Only the runtime includes this header; generated
+ * sunbooleantype, SUN_RCONST, SUN_UNIT_ROUNDOFF, CVode*, SUNDenseMatrix, SUNBandMatrix, SUNSparseMatrix,
+ * SUNLinSol_Dense/Band/KLU) plus the macros below. Only the runtime includes this header; generated
  * model code sees hlc_rt.h alone.
  *
  *   HLC_SUN_CONTEXT_CREATE(pctx)   SUNContext_Create with the right "no communicator" argument
@@ -30,6 +30,7 @@
 #include <nvector/nvector_serial.h>
 #include <sunmatrix/sunmatrix_dense.h>
 #include <sunmatrix/sunmatrix_sparse.h>
+#include <sunmatrix/sunmatrix_band.h>
 #include <sunlinsol/sunlinsol_dense.h>
 #ifdef HLC_HAVE_KLU
 #include <sunlinsol/sunlinsol_klu.h>

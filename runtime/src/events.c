@@ -64,12 +64,64 @@ static void note_changes(const hlc_real *now, const hlc_real *before, int32_t n,
     if (now[i] != before[i]) flip[i] = 1;
 }
 
+/* A step of the iteration (pre() fixed) that has not settled after CYCLE_PASSES passes may be
+ * cycling rather than converging: Booleans of one mixed system that each pass computes from the
+ * solution of the others' old values (a LossyGear leaving Stuck: tau_etaPos and startBackward
+ * swap between two inconsistent combinations while a third is consistent). */
+enum { CYCLE_PASSES = 8, CYCLE_MAX_FLIPS = 8 };
+
+/* The masks of k bits with the fewest bits set first (then in increasing order): mask number q
+ * of 2^k - 1 (q = 0 .. 2^k - 2), excluding 0. */
+static unsigned mask_by_weight(int k, unsigned q) {
+  for (int w = 1; w <= k; w++)
+    for (unsigned m = 1; m < (1u << k); m++) {
+      int bits = 0;
+      for (unsigned r = m; r; r &= r - 1) bits++;
+      if (bits == w && q-- == 0) return m;
+    }
+  return 0;
+}
+
+/* Try the combinations of the relations that flipped during the step (flip_step), fewest
+ * changes from the current indicators first, and keep the first one a pass reproduces (it
+ * changes no relation): its d, reals and rel stay. Returns 1 if one was found, 0 if not (rel
+ * is restored: the iteration goes on and reports the chattering), < 0 if the model failed. */
+static int resolve_cycle(hlc_data *d, hlc_real t, const char *flip_step, long *passes) {
+  const hlc_model *m = d->model;
+  int32_t nr = m->n_relations, idx[CYCLE_MAX_FLIPS];
+  int k = 0;
+  for (int32_t i = 0; i < nr; i++)
+    if (flip_step[i]) {
+      if (k == CYCLE_MAX_FLIPS) return 0;
+      idx[k++] = i;
+    }
+  if (k == 0) return 0;
+  hlc_real base[CYCLE_MAX_FLIPS];
+  for (int j = 0; j < k; j++) base[j] = d->rel[idx[j]];
+  for (unsigned q = 0; q + 1 < (1u << k); q++) {
+    unsigned mask = mask_by_weight(k, q);
+    for (int j = 0; j < k; j++)
+      d->rel[idx[j]] = (mask >> j & 1u) ? (base[j] != 0 ? 0.0 : 1.0) : base[j];
+    d->rel_changes = 0;
+    int erc = m->event_update(d, t, d->x);
+    ++*passes;
+    if (erc != 0) return -1;
+    if (d->rel_changes == 0) {
+      hlc_log(d, HLC_LOG_DEBUG, "event t = %.12g: cycle resolved by a consistent combination of "
+              "%d relations", (double)t, k);
+      return 1;
+    }
+  }
+  for (int j = 0; j < k; j++) d->rel[idx[j]] = base[j];
+  return 0;
+}
+
 int hlc_event_iteration(hlc_data *d, hlc_real t, int max_passes, char *msg, size_t len,
                         long *passes) {
   const hlc_model *m = d->model;
   int32_t nd = m->n_discrete, nr = m->n_relations;
   hlc_real *d_prev = malloc(sizeof(hlc_real) * (size_t)(nd + nr + 1));
-  char *flip_d = calloc((size_t)(nd + nr + 1), 1);
+  char *flip_d = calloc((size_t)(nd + 2 * nr + 1), 1);
   if (!d_prev || !flip_d) {
     free(d_prev);
     free(flip_d);
@@ -77,8 +129,8 @@ int hlc_event_iteration(hlc_data *d, hlc_real t, int max_passes, char *msg, size
     return HLC_ERR_SIMULATION;
   }
   hlc_real *rel_prev = d_prev + nd;
-  char *flip_rel = flip_d + nd;
-  int rc = HLC_OK;
+  char *flip_rel = flip_d + nd, *flip_step = flip_rel + nr; /* flips in the current step */
+  int rc = HLC_OK, step_passes = 0;
   d->t = t;
   d->guessing = 1;
   for (int pass = 1;; pass++) {
@@ -106,7 +158,18 @@ int hlc_event_iteration(hlc_data *d, hlc_real t, int max_passes, char *msg, size
       note_changes(d->d, d_prev, nd, flip_d);
       note_changes(d->rel, rel_prev, nr, flip_rel);
     }
-    if (guessed || d->rel_changes > 0 || differ(d->d, d_prev, nd)) continue; /* not settled */
+    if (guessed || d->rel_changes > 0 || differ(d->d, d_prev, nd)) { /* not settled */
+      note_changes(d->rel, rel_prev, nr, flip_step);
+      if (++step_passes == CYCLE_PASSES && resolve_cycle(d, t, flip_step, passes) < 0) {
+        snprintf(msg, len, "event iteration at t = %.10g failed: %s", (double)t,
+                 d->message[0] ? d->message : "(no message from the model)");
+        rc = HLC_ERR_SIMULATION;
+        break;
+      }
+      continue;
+    }
+    step_passes = 0;
+    memset(flip_step, 0, (size_t)nr);
     int reinit = 0;
     for (int32_t k = 0; k < m->n_reinits; k++) {
       if (!d->reinit_flag[k]) continue;

@@ -24,7 +24,7 @@ static void usage(FILE *f, const hlc_model *m, const char *prog) {
           "  -p NAME=VALUE         set a parameter (repeatable; VALUE: number, true, false)\n"
           "  --params FILE.json    set parameters from a flat JSON object {\"name\": value, ...}\n"
           "                        (-p and --params apply in command-line order)\n"
-          "  --linear-solver KIND  auto (default: %s), dense or klu\n"
+          "  --linear-solver KIND  auto (default: %s), dense, klu or band\n"
           "  --max-steps N         solver steps allowed per output interval (default 100000)\n"
           "  --list                list parameters (with default values) and variables, then exit\n"
           "  --dry-run             check options and parameters, initialize, then exit\n"
@@ -195,7 +195,8 @@ int main(int argc, char **argv) {
       if (v && strcmp(v, "auto") == 0) opt.linear_solver = HLC_LINSOL_AUTO;
       else if (v && strcmp(v, "dense") == 0) opt.linear_solver = HLC_LINSOL_DENSE;
       else if (v && (strcmp(v, "klu") == 0 || strcmp(v, "sparse") == 0)) opt.linear_solver = HLC_LINSOL_SPARSE;
-      else { rc = usage_error(prog, "--linear-solver expects auto, dense or klu, got '%s'%s", v ? v : "", ""); break; }
+      else if (v && strcmp(v, "band") == 0) opt.linear_solver = HLC_LINSOL_BAND;
+      else { rc = usage_error(prog, "--linear-solver expects auto, dense, klu or band, got '%s'%s", v ? v : "", ""); break; }
     } else if (strncmp(a, "-p", 2) == 0 && strcmp(a, "--params") != 0 &&
                strncmp(a, "--params=", 9) != 0) {
       if (strcmp(a, "-p") == 0) {

@@ -10,6 +10,11 @@
  *           forced to sparse gets the full pattern, whose CSC value order equals column-major).
  *           Jacobian: the model's, else column-grouped finite differences on the pattern
  *           (Curtis-Powell-Reid 1974: structurally orthogonal columns share one rhs call).
+ *   band    SUNBandMatrix + hlc's band LU (linsol_band.c) on the states in reverse
+ *           Cuthill-McKee order; the Jacobian as for sparse, scattered into the permuted band.
+ *   auto    the descriptor's choice, except that a large sparse model (BAND_AUTO_STATES states or
+ *           more) whose permuted bandwidth is small (ml + mu <= BAND_AUTO_WIDTH) gets the band
+ *           solver.
  */
 #define _POSIX_C_SOURCE 200809L
 #include <math.h>
@@ -20,6 +25,11 @@
 
 #include "hlc_rt.h"
 #include "hlc_sun_compat.h"
+#include "linsol_band.h"
+
+/* auto: the band solver for this many states or more when the permuted pattern's ml + mu is at
+ * most BAND_AUTO_WIDTH (bench/README.md, drive-chain benchmark: KLU is faster below) */
+enum { BAND_AUTO_STATES = 1000, BAND_AUTO_WIDTH = 8 };
 
 _Static_assert(sizeof(sunrealtype) == sizeof(hlc_real), "SUNDIALS must use double precision");
 
@@ -33,12 +43,14 @@ typedef struct hlc_stepper {
   int max_iter;
   int sink_open;
   int32_t n;
-  int sparse;                 /* linear solver in use */
+  int sparse, band;           /* linear solver in use (neither: dense) */
+  int32_t *perm, *pinv;       /* band: the states' order (hlc_rcm_order) */
+  int32_t ml, mu;             /* band: its bandwidths */
   /* pattern in use (sparse), 0-based CSC */
   int32_t nnz;
   int32_t *colptr, *rowind;   /* owned copies (full pattern for dense models) */
   int model_jac_is_sparse;    /* the model's jacobian() writes CSC values (else column-major) */
-  hlc_real *jbuf;             /* scatter buffer (dense solver, sparse model jacobian) */
+  hlc_real *jbuf;             /* scatter buffer (dense or band solver, sparse model jacobian) */
   /* finite-difference colouring */
   int32_t ngroups;
   int32_t *group_start, *group_cols; /* columns of group g: group_cols[group_start[g] ..] */
@@ -141,18 +153,14 @@ static void load_pattern(sim *s, SUNMatrix J) {
   for (int32_t q = 0; q < s->nnz; q++) ri[q] = s->rowind[q];
 }
 
-static int jac_sparse(sunrealtype t, N_Vector y, N_Vector fy, SUNMatrix J, void *ud,
-                      N_Vector t1, N_Vector t2, N_Vector t3) {
-  (void)t1; (void)t2; (void)t3;
-  sim *s = ud;
-  load_pattern(s, J); /* cheap, and robust against any solver-side change of the structure */
-  hlc_real *val = SM_DATA_S(J);
+/* The Jacobian's values on the pattern in use (CSC order): the model's, else column-grouped
+ * finite differences. */
+static int jac_values(sim *s, sunrealtype t, N_Vector y, N_Vector fy, hlc_real *val) {
   memset(val, 0, sizeof(hlc_real) * (size_t)s->nnz);
   if (s->m->jacobian) {
     int rc = s->m->jacobian(s->d, t, NV_DATA_S(y), NV_DATA_S(fy), val);
     return rc < 0 ? -1 : rc > 0 ? 1 : 0;
   }
-  /* column-grouped finite differences */
   const hlc_real srur = sqrt(SUN_UNIT_ROUNDOFF);
   hlc_real *yv = NV_DATA_S(y), *yt = NV_DATA_S(s->ytmp), *ft = NV_DATA_S(s->ftmp);
   hlc_real *f0 = NV_DATA_S(fy);
@@ -177,6 +185,31 @@ static int jac_sparse(sunrealtype t, N_Vector y, N_Vector fy, SUNMatrix J, void 
   return 0;
 }
 
+static int jac_sparse(sunrealtype t, N_Vector y, N_Vector fy, SUNMatrix J, void *ud,
+                      N_Vector t1, N_Vector t2, N_Vector t3) {
+  (void)t1; (void)t2; (void)t3;
+  sim *s = ud;
+  load_pattern(s, J); /* cheap, and robust against any solver-side change of the structure */
+  return jac_values(s, t, y, fy, SM_DATA_S(J));
+}
+
+/* J(pinv[i], pinv[j]) = d xdot[i] / d x[j]: the band matrix of the permuted states. */
+static int jac_band(sunrealtype t, N_Vector y, N_Vector fy, SUNMatrix J, void *ud,
+                    N_Vector t1, N_Vector t2, N_Vector t3) {
+  (void)t1; (void)t2; (void)t3;
+  sim *s = ud;
+  int rc = jac_values(s, t, y, fy, s->jbuf);
+  if (rc != 0) return rc;
+  SUNMatZero(J);
+  for (int32_t j = 0; j < s->n; j++) {
+    sunindextype pj = s->pinv[j];
+    sunrealtype *col = SUNBandMatrix_Column(J, pj);
+    for (int32_t q = s->colptr[j]; q < s->colptr[j + 1]; q++)
+      SM_COLUMN_ELEMENT_B(col, s->pinv[s->rowind[q]], pj) = s->jbuf[q];
+  }
+  return 0;
+}
+
 #ifdef HLC_HAVE_KLU
 /* CVodeReInit (at every event) re-initializes the linear solver, and KLU's initialize drops
  * its symbolic analysis: the next setup would run colamd and a full factorization again. The
@@ -188,6 +221,7 @@ static int klu_initialize_keep(SUNLinearSolver S) {
   c->last_flag = 0;
   return 0;
 }
+#endif
 
 /* Greedy colouring of columns: two columns sharing a row never get the same group. */
 static int build_groups(sim *s) {
@@ -233,7 +267,6 @@ static int build_groups(sim *s) {
   free(rowptr); free(rowcols); free(fill); free(color); free(mark);
   return 0;
 }
-#endif
 
 /* ------------------------------------------------------------------------------------------ */
 /* failure reports                                                                             */
@@ -413,6 +446,8 @@ static void sim_free(sim *s) {
   free(s->colptr);
   free(s->rowind);
   free(s->jbuf);
+  free(s->perm);
+  free(s->pinv);
   free(s->group_start);
   free(s->group_cols);
   free(s->nominal);
@@ -515,7 +550,6 @@ static int sim_setup_solver(sim *s, const hlc_sim_options *opt) {
     want = HLC_LINSOL_DENSE;
   }
 #endif
-  s->sparse = want == HLC_LINSOL_SPARSE;
   s->nominal = malloc(sizeof(hlc_real) * (size_t)s->n);
   if (!s->nominal) return -1;
   for (int32_t i = 0; i < s->n; i++) {
@@ -530,7 +564,11 @@ static int sim_setup_solver(sim *s, const hlc_sim_options *opt) {
     s->nnz = s->n * s->n; /* full pattern: CSC value order == column-major */
     s->model_jac_is_sparse = 0;
   }
-  if (s->sparse || s->model_jac_is_sparse) {
+  s->sparse = want == HLC_LINSOL_SPARSE;
+  int auto_band = opt->linear_solver == HLC_LINSOL_AUTO && m->linear_solver == HLC_LS_SPARSE &&
+                  s->n >= BAND_AUTO_STATES;
+  int need_pattern = s->sparse || s->model_jac_is_sparse || want == HLC_LINSOL_BAND || auto_band;
+  if (need_pattern) {
     s->colptr = malloc(sizeof(int32_t) * ((size_t)s->n + 1));
     s->rowind = malloc(sizeof(int32_t) * (size_t)(s->nnz > 0 ? s->nnz : 1));
     if (!s->colptr || !s->rowind) return -1;
@@ -541,6 +579,16 @@ static int sim_setup_solver(sim *s, const hlc_sim_options *opt) {
       for (int32_t j = 0; j <= s->n; j++) s->colptr[j] = j * s->n;
       for (int32_t q = 0; q < s->nnz; q++) s->rowind[q] = q % s->n;
     }
+  }
+  if (want == HLC_LINSOL_BAND || auto_band) {
+    s->perm = malloc(sizeof(int32_t) * (size_t)s->n);
+    s->pinv = malloc(sizeof(int32_t) * (size_t)s->n);
+    if (!s->perm || !s->pinv ||
+        hlc_rcm_order(s->n, s->colptr, s->rowind, s->perm, s->pinv, &s->ml, &s->mu) != 0)
+      return -1;
+    if (auto_band && s->ml + s->mu <= BAND_AUTO_WIDTH) want = HLC_LINSOL_BAND;
+    s->band = want == HLC_LINSOL_BAND;
+    s->sparse = want == HLC_LINSOL_SPARSE;
   }
 
   if (HLC_SUN_CONTEXT_CREATE(&s->ctx) != 0) return -1;
@@ -562,7 +610,21 @@ static int sim_setup_solver(sim *s, const hlc_sim_options *opt) {
     failure_message(s, st, f, s->run.start_time);
     return HLC_ERR_SIMULATION;
   }
-  if (s->sparse) {
+  if (s->band) {
+    s->A = SUNBandMatrix(s->n, s->mu, s->ml, s->ctx);
+    if (!s->A) return -1;
+    s->LS = hlc_band_solver(s->n, s->ml, s->mu, s->perm, s->ctx);
+    st->linear_solver = "band";
+    s->jbuf = malloc(sizeof(hlc_real) * (size_t)(s->nnz > 0 ? s->nnz : 1));
+    if (!s->jbuf) return -1;
+    if (!m->jacobian) {
+      s->ytmp = N_VNew_Serial(s->n, s->ctx);
+      s->ftmp = N_VNew_Serial(s->n, s->ctx);
+      if (!s->ytmp || !s->ftmp || build_groups(s) != 0) return -1;
+    }
+    hlc_log(d, HLC_LOG_INFO, "band linear solver: bandwidths %d (lower), %d (upper) for %d "
+            "states in reverse Cuthill-McKee order", (int)s->ml, (int)s->mu, (int)s->n);
+  } else if (s->sparse) {
 #ifdef HLC_HAVE_KLU
     s->A = SUNSparseMatrix(s->n, s->n, s->nnz, CSC_MAT, s->ctx);
     if (!s->A) return -1;
@@ -590,8 +652,9 @@ static int sim_setup_solver(sim *s, const hlc_sim_options *opt) {
   }
   if (!s->LS) return -1;
   f = CVodeSetLinearSolver(s->mem, s->LS, s->A);
-  if (f == CV_SUCCESS && s->sparse) f = CVodeSetJacFn(s->mem, jac_sparse);
-  if (f == CV_SUCCESS && !s->sparse && m->jacobian) f = CVodeSetJacFn(s->mem, jac_dense);
+  if (f == CV_SUCCESS && s->band) f = CVodeSetJacFn(s->mem, jac_band);
+  else if (f == CV_SUCCESS && s->sparse) f = CVodeSetJacFn(s->mem, jac_sparse);
+  else if (f == CV_SUCCESS && m->jacobian) f = CVodeSetJacFn(s->mem, jac_dense);
   if (f == CV_SUCCESS && m->n_zero_crossings > 0) {
     f = CVodeRootInit(s->mem, m->n_zero_crossings, cv_roots);
     s->rootsfound = calloc((size_t)m->n_zero_crossings, sizeof(int));

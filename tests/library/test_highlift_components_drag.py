@@ -436,9 +436,6 @@ def test_gear_matches_lossy_gear_with_the_mapped_loss_table(amplitude, offset, c
     assert np.all(r["gear.lossPower"] >= -1e-9)
 
 
-@pytest.mark.xfail(strict=True, reason="hlc event iteration: the Booleans of LossyGear (tau_etaPos, "
-                   "startBackward) flip together every pass although a consistent combination exists "
-                   "(reported with issue 5); GearEfficiencyDrag is not affected")
 def test_lossy_gear_with_bearing_friction_restarts_backward(tmp_path):
     m = _inline(tmp_path, """
 model LGmin "LossyGear with bearing friction stops and restarts backward"
@@ -455,7 +452,18 @@ equation
 end LGmin;
 """)
     r = m.simulate(stop_time=0.2, interval=0.01)
-    assert r["gear.mode"][-1] == -1
+    # Quasi-static gear law by hand (ratio 2, eta 0.7/0.5, bearing friction 0.28/0.8 N.m):
+    # forward, tau_eta >= 0: tauLoss = 0.3 tau_a + 0.28 -> tau_a = 8.66/2.15; once stuck at w = 0
+    # it restarts backward (sa < tauLossMin_m) with tau_eta >= 0: tauLoss = -tau_a - 0.8 ->
+    # tau_a = 6.5/4.75. The event iteration must find that combination: from the locked solution
+    # (tau_eta < 0) it swaps between two inconsistent ones.
+    t, mode, tau_a = r["time"], r["gear.mode"], r["gear.flange_a.tau"]
+    forward, backward = t < 0.01, t > 0.011
+    assert np.all(mode[forward] == 1) and np.all(mode[backward] == -1)
+    np.testing.assert_allclose(tau_a[forward], 8.66 / 2.15, rtol=1e-9)
+    np.testing.assert_allclose(tau_a[backward], 6.5 / 4.75, rtol=1e-9)
+    np.testing.assert_allclose(r["inertia1.a"][backward], -0.8 - 6.5 / 4.75, rtol=1e-9)
+    assert r.stats["state_events"] == 1
 
 
 # ---- DisconnectSpringDamper ------------------------------------------------------------------

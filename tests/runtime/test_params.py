@@ -37,7 +37,7 @@ BAD_OPTIONS = [
     (["--tolerance", "2"], "--tolerance expects a number in (0, 1)"),
     (["--tolerance", "nan"], "--tolerance expects a number"),
     (["--max-steps", "1.5"], "--max-steps expects a positive integer"),
-    (["--linear-solver", "lu"], "--linear-solver expects auto, dense or klu"),
+    (["--linear-solver", "lu"], "--linear-solver expects auto, dense, klu or band"),
     (["-o"], "option -o needs a file name"),
     (["-p"], "option -p needs NAME=VALUE"),
     (["-p", "omega"], "-p expects NAME=VALUE, got 'omega'"),

@@ -131,12 +131,14 @@ def chain_matrix(n=100, k=1e4, c=10.0, m=1.0):
     ((), "auto", "klu"),
     (("NO_JAC",), "auto", "klu"),
     ((), "dense", "dense"),
-], ids=["klu-jacobian", "klu-colored-fd", "dense-override"])
+    ((), "band", "band"),
+    (("NO_JAC",), "band", "band"),
+], ids=["klu-jacobian", "klu-colored-fd", "dense-override", "band-jacobian", "band-colored-fd"])
 def test_chain_200_states(builder, tmp_path, defines, linsol, expect):
     exe = builder.model_exe("chain", *defines)
     proc = run_exe(exe, "-o", "c.csv", "--linear-solver", linsol, cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
-    if not builder.info["klu"]:
+    if not builder.info["klu"] and expect == "klu":
         expect = "dense"  # a runtime without KLU falls back to dense, with a warning
     assert summary(proc)["linsol"] == expect
     header, data = read_csv(tmp_path / "c.csv")
@@ -150,6 +152,23 @@ def test_chain_200_states(builder, tmp_path, defines, linsol, expect):
         t = data[row, 0]
         exact = (vec @ (np.exp(lam * t) * coef)).real
         np.testing.assert_allclose(data[row, 1:], exact, atol=2e-5)
+
+
+def test_band_order_recovers_the_bandwidth_of_shuffled_chains_and_paths(builder, tmp_path):
+    # reverse Cuthill-McKee (linsol_band.c) on patterns whose states are numbered at random
+    proc = run_exe(builder.model_exe("rcm_check"), cwd=tmp_path)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert proc.stdout.startswith("ok 400")
+
+
+def test_auto_takes_the_band_solver_for_a_large_narrow_model(builder, tmp_path):
+    exe = builder.model_exe("chain", "CHAIN_N=500")  # 1,000 states: BAND_AUTO_STATES
+    proc = run_exe(exe, "-o", "c.csv", "--stop-time", "0.01", "-v", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert summary(proc)["linsol"] == "band"
+    assert "bandwidths 3 (lower), 3 (upper) for 1000 states" in proc.stderr
+    small = run_exe(builder.model_exe("chain"), "-o", "c.csv", "--stop-time", "0.01", cwd=tmp_path)
+    assert summary(small)["linsol"] == ("klu" if builder.info["klu"] else "dense")
 
 
 def test_sparse_pattern_without_diagonal_is_rejected(builder, tmp_path):

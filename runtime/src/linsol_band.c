@@ -1,0 +1,339 @@
+/*
+ * linsol_band.c -- a banded direct linear solver on a symmetric permutation of the states.
+ *
+ * A transmission is a chain or a tree of inertias and compliances, so its Jacobian becomes
+ * narrowly banded once the states are ordered along it: reverse Cuthill-McKee (George & Liu,
+ * "Computer Solution of Large Sparse Positive Definite Systems", 1981) on the symmetrized
+ * pattern finds such an order. A band LU with partial pivoting (Golub & Van Loan, "Matrix
+ * Computations", 4.3) then factors the permuted iteration matrix in O(n ml (ml + mu)) with no
+ * symbolic analysis, and the solve permutes b and x. The states themselves keep the model's
+ * order: only the linear solver sees the permutation. CVODE keeps the matrix as a
+ * SUNBandMatrix (it scales and copies it); the factors are hlc's own row-major band with the
+ * reciprocal pivots (no division in the substitution): faster than SUNDIALS' band solve and KLU
+ * on the drive chain (bench/README.md).
+ */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "linsol_band.h"
+
+/* --------------------------------------------------------------------------------------------- */
+/* reverse Cuthill-McKee                                                                          */
+/* --------------------------------------------------------------------------------------------- */
+
+typedef struct graph {
+  int32_t n, *start, *adj, *degree;
+} graph;
+
+/* The symmetrized adjacency of the pattern without the diagonal (duplicates allowed). */
+static int graph_build(int32_t n, const int32_t *colptr, const int32_t *rowind, graph *g) {
+  int32_t nnz = colptr[n];
+  g->n = n;
+  g->start = calloc((size_t)n + 1, sizeof(int32_t));
+  g->adj = malloc(sizeof(int32_t) * (2 * (size_t)nnz + 1));
+  g->degree = calloc((size_t)n + 1, sizeof(int32_t));
+  if (!g->start || !g->adj || !g->degree) return -1;
+  for (int32_t j = 0; j < n; j++)
+    for (int32_t q = colptr[j]; q < colptr[j + 1]; q++)
+      if (rowind[q] != j) {
+        g->degree[j]++;
+        g->degree[rowind[q]]++;
+      }
+  for (int32_t i = 0; i < n; i++) g->start[i + 1] = g->start[i] + g->degree[i];
+  int32_t *fill = calloc((size_t)n + 1, sizeof(int32_t));
+  if (!fill) return -1;
+  for (int32_t j = 0; j < n; j++)
+    for (int32_t q = colptr[j]; q < colptr[j + 1]; q++) {
+      int32_t i = rowind[q];
+      if (i == j) continue;
+      g->adj[g->start[j] + fill[j]++] = i;
+      g->adj[g->start[i] + fill[i]++] = j;
+    }
+  free(fill);
+  return 0;
+}
+
+static void graph_free(graph *g) {
+  free(g->start);
+  free(g->adj);
+  free(g->degree);
+}
+
+/* Breadth-first search from root over the nodes not yet ordered (!done[v]) and not seen in
+ * this search (seen[v] != stamp), neighbours by increasing degree (then index): appends them to
+ * order from *len. Returns the position in order where the last level starts; *depth receives
+ * the number of levels. */
+static int32_t bfs(const graph *g, int32_t root, const char *done, int32_t *seen, int32_t stamp,
+                   int32_t *order, int32_t *len, int32_t *depth) {
+  int32_t head = *len, level_start = *len, level_end;
+  order[(*len)++] = root;
+  seen[root] = stamp;
+  level_end = *len;
+  *depth = 1;
+  while (head < *len) {
+    if (head == level_end) { /* the next level begins */
+      level_start = head;
+      level_end = *len;
+      ++*depth;
+    }
+    int32_t v = order[head++], first = *len;
+    for (int32_t p = g->start[v]; p < g->start[v + 1]; p++) {
+      int32_t u = g->adj[p];
+      if (done[u] || seen[u] == stamp) continue;
+      seen[u] = stamp;
+      order[(*len)++] = u;
+    }
+    for (int32_t a = first + 1; a < *len; a++) { /* insertion sort of the new neighbours */
+      int32_t u = order[a], b = a;
+      while (b > first && (g->degree[order[b - 1]] > g->degree[u] ||
+                           (g->degree[order[b - 1]] == g->degree[u] && order[b - 1] > u))) {
+        order[b] = order[b - 1];
+        b--;
+      }
+      order[b] = u;
+    }
+  }
+  return level_start;
+}
+
+int hlc_rcm_order(int32_t n, const int32_t *colptr, const int32_t *rowind, int32_t *perm,
+                  int32_t *pinv, int32_t *ml, int32_t *mu) {
+  graph g = {0, NULL, NULL, NULL};
+  int32_t *seen = calloc((size_t)n + 1, sizeof(int32_t));
+  int32_t *scratch = malloc(sizeof(int32_t) * ((size_t)n + 1));
+  char *done = calloc((size_t)n + 1, 1);
+  if (graph_build(n, colptr, rowind, &g) != 0 || !seen || !scratch || !done) {
+    graph_free(&g);
+    free(seen);
+    free(scratch);
+    free(done);
+    return -1;
+  }
+  int32_t len = 0, stamp = 0;
+  while (len < n) {
+    int32_t root = -1; /* the unordered node of least degree */
+    for (int32_t v = 0; v < n; v++)
+      if (!done[v] && (root < 0 || g.degree[v] < g.degree[root])) root = v;
+    /* a pseudo-peripheral root: restart from a least-degree node of the last level while that
+     * makes the level structure deeper */
+    int32_t slen = 0, depth, last = bfs(&g, root, done, seen, ++stamp, scratch, &slen, &depth);
+    for (int round = 0; round < 8; round++) {
+      int32_t cand = scratch[last];
+      for (int32_t k = last; k < slen; k++)
+        if (g.degree[scratch[k]] < g.degree[cand]) cand = scratch[k];
+      int32_t clen = 0, cdepth, clast = bfs(&g, cand, done, seen, ++stamp, scratch, &clen, &cdepth);
+      if (cdepth <= depth) break;
+      root = cand, depth = cdepth, last = clast, slen = clen;
+    }
+    int32_t from = len;
+    bfs(&g, root, done, seen, ++stamp, perm, &len, &depth);
+    for (int32_t k = from; k < len; k++) done[perm[k]] = 1;
+  }
+  for (int32_t a = 0, b = n - 1; a < b; a++, b--) { /* reverse */
+    int32_t t = perm[a];
+    perm[a] = perm[b];
+    perm[b] = t;
+  }
+  for (int32_t k = 0; k < n; k++) pinv[perm[k]] = k;
+  *ml = *mu = 0;
+  for (int32_t j = 0; j < n; j++)
+    for (int32_t q = colptr[j]; q < colptr[j + 1]; q++) {
+      int32_t d = pinv[rowind[q]] - pinv[j];
+      if (d > *ml) *ml = d;
+      if (-d > *mu) *mu = -d;
+    }
+  graph_free(&g);
+  free(seen);
+  free(scratch);
+  free(done);
+  return 0;
+}
+
+/* Band elimination spreads exponentially decaying values along a chain into the parts still at
+ * rest, down to subnormal numbers, which cost x86 cores ~100 cycles per operation: SUNDIALS'
+ * band LU on bench/chain at N = 1000 ran 5x slower than KLU (which keeps those parts exactly 0).
+ * Factor and solve therefore run with subnormals flushed to zero (SSE FTZ + DAZ, the caller's
+ * mode restored after), and the solution's entries far below any tolerance are 0. */
+#if defined(__SSE2__)
+#include <xmmintrin.h>
+#define FLUSH_BEGIN unsigned csr_ = _mm_getcsr(); _mm_setcsr(csr_ | 0x8040u);
+#define FLUSH_END _mm_setcsr(csr_);
+#else
+#define FLUSH_BEGIN
+#define FLUSH_END
+#endif
+static const hlc_real TINY = 1e-250;
+
+/* --------------------------------------------------------------------------------------------- */
+/* band LU with partial pivoting                                                                  */
+/* --------------------------------------------------------------------------------------------- */
+
+/* Row-major band storage of the factors: row i holds columns i - ml .. i + ml + mu (U gains up
+ * to ml extra superdiagonals from the row swaps), R(i, j) at lu[i * w + j - i + ml]. */
+typedef struct band_lu {
+  sunindextype n, ml, mu, w;
+  hlc_real *lu, *rdiag;    /* the factors; 1 / U(k, k) */
+  sunindextype *piv;       /* the row swapped with k at step k */
+} band_lu;
+
+/* Row i of the factors, indexed by column: row(f, i)[j] = R(i, j) for i - ml <= j <= i + ml + mu
+ * (the pointer itself is lu + i * (w - 1) + ml, inside the array). */
+static inline hlc_real *row(const band_lu *f, sunindextype i) {
+  return f->lu + (i * (f->w - 1) + f->ml);
+}
+#define R(f, i, j) (row((f), (i))[(j)])
+
+static sunindextype smin(sunindextype a, sunindextype b) { return a < b ? a : b; }
+static sunindextype smax(sunindextype a, sunindextype b) { return a > b ? a : b; }
+
+/* Factor the SUNBandMatrix A (P A = L U). Returns 0, or k + 1 if column k has no pivot. */
+static sunindextype band_factor(band_lu *f, SUNMatrix A) {
+  sunindextype n = f->n, ml = f->ml, mu = f->mu;
+  memset(f->lu, 0, sizeof(hlc_real) * (size_t)n * (size_t)f->w);
+  for (sunindextype j = 0; j < n; j++) {
+    const sunrealtype *col = SUNBandMatrix_Column(A, j);
+    for (sunindextype i = smax(0, j - mu); i <= smin(n - 1, j + ml); i++) R(f, i, j) = col[i - j];
+  }
+  for (sunindextype k = 0; k < n; k++) {
+    sunindextype last = smin(n - 1, k + ml), jend = smin(n - 1, k + ml + mu), p = k;
+    hlc_real best = fabs(R(f, k, k));
+    for (sunindextype i = k + 1; i <= last; i++)
+      if (fabs(R(f, i, k)) > best) best = fabs(R(f, i, k)), p = i;
+    f->piv[k] = p;
+    if (!(best > 0) || !isfinite(best)) return k + 1;
+    if (p != k)
+      for (sunindextype j = k; j <= jend; j++) {
+        hlc_real t = R(f, k, j);
+        R(f, k, j) = R(f, p, j);
+        R(f, p, j) = t;
+      }
+    hlc_real rd = 1.0 / R(f, k, k);
+    f->rdiag[k] = rd;
+    const hlc_real *rk = row(f, k);
+    for (sunindextype i = k + 1; i <= last; i++) {
+      hlc_real *ri = row(f, i), l = ri[k] * rd;
+      ri[k] = l;
+      if (l != 0)
+        for (sunindextype j = k + 1; j <= jend; j++) ri[j] -= l * rk[j];
+    }
+  }
+  return 0;
+}
+
+/* b := A^-1 b with the factors. */
+static void band_substitute(const band_lu *f, hlc_real *b) {
+  sunindextype n = f->n, ml = f->ml;
+  for (sunindextype k = 0; k < n; k++) {
+    sunindextype p = f->piv[k], last = smin(n - 1, k + ml);
+    hlc_real bk = b[p];
+    b[p] = b[k];
+    b[k] = bk;
+    for (sunindextype i = k + 1; i <= last; i++) b[i] -= R(f, i, k) * bk;
+  }
+  for (sunindextype k = n - 1; k >= 0; k--) {
+    const hlc_real *rk = row(f, k);
+    hlc_real s = b[k];
+    for (sunindextype j = smin(n - 1, k + ml + f->mu); j > k; j--) s -= rk[j] * b[j];
+    b[k] = s * f->rdiag[k];
+  }
+}
+
+/* --------------------------------------------------------------------------------------------- */
+/* the permuted band solver                                                                       */
+/* --------------------------------------------------------------------------------------------- */
+
+typedef struct band_content {
+  band_lu f;
+  const int32_t *perm;
+  hlc_real *b;           /* P b, then P x */
+  sunindextype last_flag;
+} band_content;
+
+#define BAND(S) ((band_content *)(S)->content)
+
+static SUNLinearSolver_Type band_gettype(SUNLinearSolver S) {
+  (void)S;
+  return SUNLINEARSOLVER_DIRECT;
+}
+
+static SUNLinearSolver_ID band_getid(SUNLinearSolver S) {
+  (void)S;
+  return SUNLINEARSOLVER_BAND;
+}
+
+static int band_initialize(SUNLinearSolver S) {
+  BAND(S)->last_flag = 0;
+  return 0;
+}
+
+static int band_setup(SUNLinearSolver S, SUNMatrix A) {
+  FLUSH_BEGIN
+  sunindextype k = band_factor(&BAND(S)->f, A);
+  FLUSH_END
+  BAND(S)->last_flag = k;
+  return k == 0 ? SUNLS_SUCCESS : SUNLS_LUFACT_FAIL; /* recoverable: CVODE retries */
+}
+
+static int band_solve(SUNLinearSolver S, SUNMatrix A, N_Vector x, N_Vector b, sunrealtype tol) {
+  (void)A;
+  (void)tol;
+  band_content *c = BAND(S);
+  sunindextype n = c->f.n;
+  const hlc_real *bv = N_VGetArrayPointer(b);
+  hlc_real *xv = N_VGetArrayPointer(x), *w = c->b;
+  for (sunindextype k = 0; k < n; k++) w[k] = bv[c->perm[k]];
+  FLUSH_BEGIN
+  band_substitute(&c->f, w);
+  FLUSH_END
+  for (sunindextype k = 0; k < n; k++) xv[c->perm[k]] = fabs(w[k]) < TINY ? 0.0 : w[k];
+  c->last_flag = 0;
+  return SUNLS_SUCCESS;
+}
+
+static sunindextype band_lastflag(SUNLinearSolver S) { return BAND(S)->last_flag; }
+
+static int band_free(SUNLinearSolver S) {
+  if (!S) return 0;
+  band_content *c = BAND(S);
+  if (c) {
+    free(c->f.lu);
+    free(c->f.rdiag);
+    free(c->f.piv);
+    free(c->b);
+    free(c);
+    S->content = NULL;
+  }
+  SUNLinSolFreeEmpty(S);
+  return 0;
+}
+
+SUNLinearSolver hlc_band_solver(sunindextype n, sunindextype ml, sunindextype mu,
+                                const int32_t *perm, SUNContext ctx) {
+  SUNLinearSolver S = SUNLinSolNewEmpty(ctx);
+  if (!S) return NULL;
+  band_content *c = calloc(1, sizeof *c);
+  S->content = c;
+  S->ops->gettype = band_gettype;
+  S->ops->getid = band_getid;
+  S->ops->initialize = band_initialize;
+  S->ops->setup = band_setup;
+  S->ops->solve = band_solve;
+  S->ops->lastflag = band_lastflag;
+  S->ops->free = band_free;
+  if (!c) {
+    band_free(S);
+    return NULL;
+  }
+  c->perm = perm;
+  c->f.n = n, c->f.ml = ml, c->f.mu = mu, c->f.w = 2 * ml + mu + 1;
+  c->f.lu = malloc(sizeof(hlc_real) * (size_t)n * (size_t)c->f.w);
+  c->f.rdiag = malloc(sizeof(hlc_real) * (size_t)n);
+  c->f.piv = malloc(sizeof(sunindextype) * (size_t)n);
+  c->b = malloc(sizeof(hlc_real) * (size_t)n);
+  if (!c->f.lu || !c->f.rdiag || !c->f.piv || !c->b) {
+    band_free(S);
+    return NULL;
+  }
+  return S;
+}
