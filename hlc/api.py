@@ -86,6 +86,10 @@ _ffi.cdef(_CDEF)
 _load_lock = threading.Lock()
 
 
+# hlc_sim_options.linear_solver (HLC_LINSOL_* in runtime/include/hlc_rt.h)
+_LINEAR_SOLVERS = {"auto": 0, "dense": 1, "klu": 2, "band": 3}
+
+
 class SimulationError(RuntimeError):
     """The simulation failed; `result` holds the rows computed before the failure."""
 
@@ -171,9 +175,11 @@ class CompiledModel:
 
     def simulate(self, stop_time: float | None = None, interval: float | None = None,
                  tolerance: float | None = None, params: Mapping[str, float] | None = None,
-                 outputs: list[str] | None = None, start_time: float | None = None
-                 ) -> SimResult:
+                 outputs: list[str] | None = None, start_time: float | None = None,
+                 linear_solver: str = "auto") -> SimResult:
         """Simulate with the model's default experiment, overridden by the arguments.
+
+        `linear_solver` is the executable's --linear-solver: "auto", "dense", "klu" or "band".
 
         Raises ValueError for unknown/invalid parameters or options, SimulationError when the
         solver or the model fails (with the partial result attached).
@@ -196,8 +202,12 @@ class CompiledModel:
             for pname, value in (params or {}).items():
                 if lib.hlc_set_param(d, str(pname).encode(), float(value), err, _ERRLEN) != 0:
                     raise ValueError(_text(err))
+            if linear_solver not in _LINEAR_SOLVERS:
+                raise ValueError(f"linear_solver must be one of {', '.join(_LINEAR_SOLVERS)}, "
+                                 f"not {linear_solver!r}")
             opt = _ffi.new("hlc_sim_options *")
             lib.hlc_sim_options_default(m, opt)
+            opt.linear_solver = _LINEAR_SOLVERS[linear_solver]
             for field_name, value in (("start_time", start_time), ("stop_time", stop_time),
                                       ("interval", interval), ("tolerance", tolerance)):
                 if value is not None:

@@ -156,15 +156,30 @@ def _build_exe(args: argparse.Namespace):
                               keep_c=getattr(args, "keep_c", None))
 
 
+def _check_output(out: Path) -> None:
+    """The executable's path must be writable as a file: checked before the build starts."""
+    if out.is_dir():
+        raise _UsageError(f"hlc build: -o {out}: is a folder (give the executable's file name)")
+    if not out.parent.is_dir():
+        raise _UsageError(f"hlc build: -o {out}: folder {out.parent} does not exist")
+
+
 def _build(args: argparse.Namespace) -> tuple[int, list[Diagnostic]]:
     import shutil
+    if args.output is not None:
+        _check_output(args.output)
     built = _build_exe(args)
     result = built.build
     out = args.output or Path(_file_stem(built.name))
+    _check_output(out)
     tmp = out.with_name(f".{out.name}.tmp{os.getpid()}")
-    shutil.copyfile(result.exe, tmp)
-    os.chmod(tmp, 0o755)
-    os.replace(tmp, out)
+    try:
+        shutil.copyfile(result.exe, tmp)
+        os.chmod(tmp, 0o755)
+        os.replace(tmp, out)
+    except OSError as exc:
+        tmp.unlink(missing_ok=True)
+        raise _UsageError(f"hlc build: cannot write {out}: {exc.strerror}") from None
     how = "cache hit" if result.cached else f"compiled in {result.seconds:.1f} s"
     print(f"hlc: {built.name}: {how} -> {out}")
     if args.keep_c:

@@ -205,7 +205,8 @@ def hlc_simulate(n: int, build: dict, args) -> dict:
     for _ in range(args.repeats):
         t0 = time.perf_counter()
         r = m.simulate(stop_time=args.stop_time, tolerance=args.tolerance,
-                       interval=args.interval, outputs=phi + w)
+                       interval=args.interval, outputs=phi + w,
+                       linear_solver=args.linear_solver)
         runs.append(time.perf_counter() - t0)
         if best is None or runs[-1] <= min(runs):
             best = r
@@ -412,6 +413,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--atol-factor", type=float, default=0.1,
                     help="scipy's and CasADi's atol = this x --tolerance (hlc's runtime: 0.1)")
     ap.add_argument("--interval", type=float, default=1e-3)
+    ap.add_argument("--linear-solver", default="auto", choices=["auto", "dense", "klu", "band"],
+                    help="hlc's linear solver (auto: KLU below 1,000 states, band above)")
     ap.add_argument("--scipy-cap", type=float, default=600.0,
                     help="seconds of scipy per N (all its runs together)")
     ap.add_argument("--build-cap", type=float, default=3600.0, help="seconds for one hlc build")

@@ -36,7 +36,7 @@ static void usage(FILE *f, const hlc_model *m, const char *prog) {
           "parameters, 3 initialization failed, 4 result file error, 5 invalid model\n",
           prog, m->name, m->generator ? m->generator : "hlc", hlc_sundials_version(), m->name,
           m->experiment.start_time, m->experiment.stop_time, m->experiment.interval,
-          m->experiment.tolerance, m->linear_solver == HLC_LS_SPARSE ? "klu" : "dense");
+          m->experiment.tolerance, m->linear_solver == HLC_LS_SPARSE ? "band if the Jacobian is narrow, else klu" : "dense");
 }
 
 static int usage_error(const char *prog, const char *fmt, const char *a, const char *b) {

@@ -12,9 +12,8 @@
  *           (Curtis-Powell-Reid 1974: structurally orthogonal columns share one rhs call).
  *   band    SUNBandMatrix + hlc's band LU (linsol_band.c) on the states in reverse
  *           Cuthill-McKee order; the Jacobian as for sparse, scattered into the permuted band.
- *   auto    the descriptor's choice, except that a large sparse model (BAND_AUTO_STATES states or
- *           more) whose permuted bandwidth is small (ml + mu <= BAND_AUTO_WIDTH) gets the band
- *           solver.
+ *   auto    the descriptor's choice, except that a sparse model whose permuted bandwidth is
+ *           small (ml + mu <= BAND_AUTO_WIDTH: chains) gets the band solver.
  */
 #define _POSIX_C_SOURCE 200809L
 #include <math.h>
@@ -27,9 +26,10 @@
 #include "hlc_sun_compat.h"
 #include "linsol_band.h"
 
-/* auto: the band solver for this many states or more when the permuted pattern's ml + mu is at
- * most BAND_AUTO_WIDTH (bench/README.md, drive-chain benchmark: KLU is faster below) */
-enum { BAND_AUTO_STATES = 1000, BAND_AUTO_WIDTH = 8 };
+/* auto: the band solver for a sparse model whose permuted pattern has ml + mu at most this
+ * (bench/README.md, "Linear solvers": 8-25 % faster than KLU on the drive chain from 50 to
+ * 2,000 states; the wing line, 49 + 48, and the aircraft, 168 + 173, keep KLU) */
+enum { BAND_AUTO_WIDTH = 8 };
 
 _Static_assert(sizeof(sunrealtype) == sizeof(hlc_real), "SUNDIALS must use double precision");
 
@@ -565,8 +565,7 @@ static int sim_setup_solver(sim *s, const hlc_sim_options *opt) {
     s->model_jac_is_sparse = 0;
   }
   s->sparse = want == HLC_LINSOL_SPARSE;
-  int auto_band = opt->linear_solver == HLC_LINSOL_AUTO && m->linear_solver == HLC_LS_SPARSE &&
-                  s->n >= BAND_AUTO_STATES;
+  int auto_band = opt->linear_solver == HLC_LINSOL_AUTO && m->linear_solver == HLC_LS_SPARSE;
   int need_pattern = s->sparse || s->model_jac_is_sparse || want == HLC_LINSOL_BAND || auto_band;
   if (need_pattern) {
     s->colptr = malloc(sizeof(int32_t) * ((size_t)s->n + 1));

@@ -45,6 +45,19 @@ def test_build_writes_the_executable_and_hits_the_cache(stub_plan, tmp_path, cap
     assert code == 0 and "cache hit" in out
 
 
+def test_build_into_a_folder_or_a_missing_folder_is_a_usage_error(stub_plan, tmp_path, capsys):
+    (tmp_path / "taken").mkdir()
+    code, out, err = run(capsys, "build", tmp_path / "osc.hlm", "-o", tmp_path / "taken")
+    assert code == cli.EXIT_USAGE
+    assert err.strip() == (f"hlc build: -o {tmp_path / 'taken'}: is a folder (give the "
+                           "executable's file name)")
+    code, out, err = run(capsys, "build", tmp_path / "osc.hlm", "-o", tmp_path / "no" / "exe")
+    assert code == cli.EXIT_USAGE
+    missing = tmp_path / "no"
+    assert err.strip() == f"hlc build: -o {missing / 'exe'}: folder {missing} does not exist"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["taken"]  # nothing left behind
+
+
 def test_simulate_prints_the_summary_and_where_the_result_is(stub_plan, tmp_path, capsys):
     res = tmp_path / "r.csv"
     code, out, err = run(capsys, "simulate", tmp_path / "osc.hlm", "-o", res,

@@ -141,11 +141,18 @@ def test_hostile_names_compile_warning_free_and_appear_verbatim(compile_model, t
 
 
 def test_a_larger_sparse_model_runs(compile_model):
-    m = compile_model(plans.chain(40))  # 80 states: KLU, forward-mode Jacobian
+    m = compile_model(plans.chain(40))  # 80 states: sparse, forward-mode Jacobian
     r = m.simulate()
-    assert r.stats["linear_solver"] == "klu" and r.stats["jac_evals"] > 0
+    assert r.stats["linear_solver"] == "band" and r.stats["jac_evals"] > 0  # narrow: band
     fd = compile_model(plans.chain(40), options=CodegenOptions(jacobian=False)).simulate()
     np.testing.assert_allclose(r["seg[0].w"], fd["seg[0].w"], atol=1e-3)
+    tight = m.simulate(tolerance=1e-10)
+    for linear_solver in ("klu", "dense"):  # the same model through the other solvers
+        other = m.simulate(tolerance=1e-10, linear_solver=linear_solver)
+        assert other.stats["linear_solver"] == linear_solver
+        np.testing.assert_allclose(other["seg[0].w"], tight["seg[0].w"], rtol=0, atol=1e-7)
+    with pytest.raises(ValueError, match="linear_solver must be one of auto, dense, klu, band"):
+        m.simulate(linear_solver="lu")
 
 
 def test_a_model_without_states_with_a_discrete_variable(compile_model):

@@ -36,7 +36,11 @@ HYBRID_KNOWN_BUGS = {  # mode sequences only: the continuous signals of every po
                       "combination is consistent. hlc's basic solution lets the bearing start "
                       "backwards (Dymola: forwards), so its label sequence differs until "
                       "0.3083; the gear's 0 -> 1 is at 0.1801 (0.2304); the motion (Inertia2) "
-                      "and the later switches at 0.3083, 0.4562 and 0.4727 agree",
+                      "and the later switches at 0.3083, 0.4562 and 0.4727 agree. The "
+                      "minimum-norm solution of the singular system reproduces every Dymola "
+                      "switch, but was not adopted: in the aircraft the ADGB's two efficiency "
+                      "flags then cycle without a consistent combination after the -55 degC "
+                      "disconnection (bench/README.md, hybrid section)",
 }
 DISCRETE_SUFFIXES = ("mode", "startForward", "startBackward")
 

@@ -128,10 +128,10 @@ def chain_matrix(n=100, k=1e4, c=10.0, m=1.0):
 
 
 @pytest.mark.parametrize("defines,linsol,expect", [
-    ((), "auto", "klu"),
-    (("NO_JAC",), "auto", "klu"),
+    ((), "klu", "klu"),
+    (("NO_JAC",), "klu", "klu"),
     ((), "dense", "dense"),
-    ((), "band", "band"),
+    ((), "auto", "band"),
     (("NO_JAC",), "band", "band"),
 ], ids=["klu-jacobian", "klu-colored-fd", "dense-override", "band-jacobian", "band-colored-fd"])
 def test_chain_200_states(builder, tmp_path, defines, linsol, expect):
@@ -161,14 +161,14 @@ def test_band_order_recovers_the_bandwidth_of_shuffled_chains_and_paths(builder,
     assert proc.stdout.startswith("ok 400")
 
 
-def test_auto_takes_the_band_solver_for_a_large_narrow_model(builder, tmp_path):
-    exe = builder.model_exe("chain", "CHAIN_N=500")  # 1,000 states: BAND_AUTO_STATES
-    proc = run_exe(exe, "-o", "c.csv", "--stop-time", "0.01", "-v", cwd=tmp_path)
+def test_auto_takes_the_band_solver_for_a_narrow_sparse_model(builder, tmp_path):
+    proc = run_exe(builder.model_exe("chain"), "-o", "c.csv", "--stop-time", "0.01", "-v",
+                   cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     assert summary(proc)["linsol"] == "band"
-    assert "bandwidths 3 (lower), 3 (upper) for 1000 states" in proc.stderr
-    small = run_exe(builder.model_exe("chain"), "-o", "c.csv", "--stop-time", "0.01", cwd=tmp_path)
-    assert summary(small)["linsol"] == ("klu" if builder.info["klu"] else "dense")
+    assert "bandwidths 3 (lower), 3 (upper) for 200 states" in proc.stderr
+    dense = run_exe(builder.model_exe("first"), "-o", "f.csv", cwd=tmp_path)
+    assert summary(dense)["linsol"] == "dense"  # a dense descriptor keeps the dense solver
 
 
 def test_sparse_pattern_without_diagonal_is_rejected(builder, tmp_path):
