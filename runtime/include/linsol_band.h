@@ -8,9 +8,10 @@
 #include "hlc_rt.h"
 #include "hlc_sun_compat.h"
 
-/* Reverse Cuthill-McKee order of the symmetrized CSC pattern (n x n): perm[k] = the state at
- * position k, pinv[i] = the position of state i; *ml and *mu receive the lower and upper
- * bandwidth of the permuted pattern. Returns 0, or -1 when out of memory. */
+/* Reverse Cuthill-McKee order of the symmetrized CSC pattern (n x n), or the identity if the
+ * model's own order is no wider: perm[k] = the state at position k, pinv[i] = the position of
+ * state i; *ml and *mu receive the lower and upper bandwidth of the permuted pattern. Returns
+ * 0, or -1 when out of memory. */
 int hlc_rcm_order(int32_t n, const int32_t *colptr, const int32_t *rowind, int32_t *perm,
                   int32_t *pinv, int32_t *ml, int32_t *mu);
 

@@ -97,6 +97,18 @@ static int32_t bfs(const graph *g, int32_t root, const char *done, int32_t *seen
   return level_start;
 }
 
+/* The lower and upper bandwidth of the pattern with state i at position pinv[i] (NULL: i). */
+static void bandwidths(int32_t n, const int32_t *colptr, const int32_t *rowind,
+                       const int32_t *pinv, int32_t *ml, int32_t *mu) {
+  *ml = *mu = 0;
+  for (int32_t j = 0; j < n; j++)
+    for (int32_t q = colptr[j]; q < colptr[j + 1]; q++) {
+      int32_t d = pinv ? pinv[rowind[q]] - pinv[j] : rowind[q] - j;
+      if (d > *ml) *ml = d;
+      if (-d > *mu) *mu = -d;
+    }
+}
+
 int hlc_rcm_order(int32_t n, const int32_t *colptr, const int32_t *rowind, int32_t *perm,
                   int32_t *pinv, int32_t *ml, int32_t *mu) {
   graph g = {0, NULL, NULL, NULL};
@@ -136,13 +148,13 @@ int hlc_rcm_order(int32_t n, const int32_t *colptr, const int32_t *rowind, int32
     perm[b] = t;
   }
   for (int32_t k = 0; k < n; k++) pinv[perm[k]] = k;
-  *ml = *mu = 0;
-  for (int32_t j = 0; j < n; j++)
-    for (int32_t q = colptr[j]; q < colptr[j + 1]; q++) {
-      int32_t d = pinv[rowind[q]] - pinv[j];
-      if (d > *ml) *ml = d;
-      if (-d > *mu) *mu = -d;
-    }
+  bandwidths(n, colptr, rowind, pinv, ml, mu);
+  int32_t nl, nu; /* the model's own order, if it is no wider: no permutation to apply */
+  bandwidths(n, colptr, rowind, NULL, &nl, &nu);
+  if (nl + nu <= *ml + *mu) {
+    for (int32_t k = 0; k < n; k++) perm[k] = pinv[k] = k;
+    *ml = nl, *mu = nu;
+  }
   graph_free(&g);
   free(seen);
   free(scratch);
@@ -192,7 +204,7 @@ static sunindextype band_factor(band_lu *f, SUNMatrix A) {
   sunindextype n = f->n, ml = f->ml, mu = f->mu;
   memset(f->lu, 0, sizeof(hlc_real) * (size_t)n * (size_t)f->w);
   for (sunindextype j = 0; j < n; j++) {
-    const sunrealtype *col = SUNBandMatrix_Column(A, j);
+    const sunrealtype *col = SM_COLUMN_B(A, j);
     for (sunindextype i = smax(0, j - mu); i <= smin(n - 1, j + ml); i++) R(f, i, j) = col[i - j];
   }
   for (sunindextype k = 0; k < n; k++) {
@@ -231,11 +243,13 @@ static void band_substitute(const band_lu *f, hlc_real *b) {
     b[k] = bk;
     for (sunindextype i = k + 1; i <= last; i++) b[i] -= R(f, i, k) * bk;
   }
+  /* by columns of U: x[k], then its column out of the rows above, the next row's first (the
+   * chain from one row to the next is one multiply-subtract, not the whole row's dot product) */
   for (sunindextype k = n - 1; k >= 0; k--) {
-    const hlc_real *rk = row(f, k);
-    hlc_real s = b[k];
-    for (sunindextype j = smin(n - 1, k + ml + f->mu); j > k; j--) s -= rk[j] * b[j];
-    b[k] = s * f->rdiag[k];
+    hlc_real xk = b[k] * f->rdiag[k];
+    b[k] = xk;
+    for (sunindextype i = k - 1, i0 = smax(0, k - ml - f->mu); i >= i0; i--)
+      b[i] -= row(f, i)[k] * xk;
   }
 }
 
@@ -246,6 +260,7 @@ static void band_substitute(const band_lu *f, hlc_real *b) {
 typedef struct band_content {
   band_lu f;
   const int32_t *perm;
+  int identity;          /* perm is the identity */
   hlc_real *b;           /* P b, then P x */
   sunindextype last_flag;
 } band_content;
@@ -282,11 +297,19 @@ static int band_solve(SUNLinearSolver S, SUNMatrix A, N_Vector x, N_Vector b, su
   sunindextype n = c->f.n;
   const hlc_real *bv = N_VGetArrayPointer(b);
   hlc_real *xv = N_VGetArrayPointer(x), *w = c->b;
-  for (sunindextype k = 0; k < n; k++) w[k] = bv[c->perm[k]];
+  if (c->identity) {
+    memcpy(w, bv, sizeof(hlc_real) * (size_t)n);
+  } else {
+    for (sunindextype k = 0; k < n; k++) w[k] = bv[c->perm[k]];
+  }
   FLUSH_BEGIN
   band_substitute(&c->f, w);
   FLUSH_END
-  for (sunindextype k = 0; k < n; k++) xv[c->perm[k]] = fabs(w[k]) < TINY ? 0.0 : w[k];
+  if (c->identity) {
+    for (sunindextype k = 0; k < n; k++) xv[k] = fabs(w[k]) < TINY ? 0.0 : w[k];
+  } else {
+    for (sunindextype k = 0; k < n; k++) xv[c->perm[k]] = fabs(w[k]) < TINY ? 0.0 : w[k];
+  }
   c->last_flag = 0;
   return SUNLS_SUCCESS;
 }
@@ -326,6 +349,9 @@ SUNLinearSolver hlc_band_solver(sunindextype n, sunindextype ml, sunindextype mu
     return NULL;
   }
   c->perm = perm;
+  c->identity = 1;
+  for (sunindextype k = 0; k < n; k++)
+    if (perm[k] != k) c->identity = 0;
   c->f.n = n, c->f.ml = ml, c->f.mu = mu, c->f.w = 2 * ml + mu + 1;
   c->f.lu = malloc(sizeof(hlc_real) * (size_t)n * (size_t)c->f.w);
   c->f.rdiag = malloc(sizeof(hlc_real) * (size_t)n);

@@ -203,7 +203,7 @@ static int jac_band(sunrealtype t, N_Vector y, N_Vector fy, SUNMatrix J, void *u
   SUNMatZero(J);
   for (int32_t j = 0; j < s->n; j++) {
     sunindextype pj = s->pinv[j];
-    sunrealtype *col = SUNBandMatrix_Column(J, pj);
+    sunrealtype *col = SM_COLUMN_B(J, pj);
     for (int32_t q = s->colptr[j]; q < s->colptr[j + 1]; q++)
       SM_COLUMN_ELEMENT_B(col, s->pinv[s->rowind[q]], pj) = s->jbuf[q];
   }
@@ -621,8 +621,11 @@ static int sim_setup_solver(sim *s, const hlc_sim_options *opt) {
       s->ftmp = N_VNew_Serial(s->n, s->ctx);
       if (!s->ytmp || !s->ftmp || build_groups(s) != 0) return -1;
     }
+    int32_t moved = 0;
+    for (int32_t k = 0; k < s->n; k++) moved += s->perm[k] != k;
     hlc_log(d, HLC_LOG_INFO, "band linear solver: bandwidths %d (lower), %d (upper) for %d "
-            "states in reverse Cuthill-McKee order", (int)s->ml, (int)s->mu, (int)s->n);
+            "states in %s order", (int)s->ml, (int)s->mu, (int)s->n,
+            moved ? "reverse Cuthill-McKee" : "the model's");
   } else if (s->sparse) {
 #ifdef HLC_HAVE_KLU
     s->A = SUNSparseMatrix(s->n, s->n, s->nnz, CSC_MAT, s->ctx);

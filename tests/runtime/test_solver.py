@@ -166,7 +166,8 @@ def test_auto_takes_the_band_solver_for_a_narrow_sparse_model(builder, tmp_path)
                    cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     assert summary(proc)["linsol"] == "band"
-    assert "bandwidths 3 (lower), 3 (upper) for 200 states" in proc.stderr
+    # chain.c numbers the states along the chain: its own order is the narrowest
+    assert "bandwidths 3 (lower), 2 (upper) for 200 states in the model's order" in proc.stderr
     dense = run_exe(builder.model_exe("first"), "-o", "f.csv", cwd=tmp_path)
     assert summary(dense)["linsol"] == "dense"  # a dense descriptor keeps the dense solver
 
