@@ -122,8 +122,9 @@ def test_rerun_from_copied_folder_is_bit_identical(finished: Path, tmp_path: Pat
     assert r.returncode == 1 and "run_20C_nominal: DIFFERENT: result.csv" in r.stdout
 
 
-def test_resume_after_killed_run(campaign: Path, kpd_db):
-    out = campaign.parent / "out"
+def _killed_after_first_case(campaign: Path, out: Path) -> dict:
+    """Run the campaign in a process, SIGKILL it (and its case processes) as soon as one case
+    is done, and return the manifest it left."""
     proc = subprocess.Popen([sys.executable, "-m", "hlc", "campaign", "run", str(campaign),
                              "-o", str(out), "-j", "1", "-q"], env={**os.environ},
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
@@ -139,9 +140,26 @@ def test_resume_after_killed_run(campaign: Path, kpd_db):
         time.sleep(0.02)
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
-    man = json.loads((out / "manifest.json").read_text())
+    return json.loads((out / "manifest.json").read_text())
+
+
+def test_resume_after_killed_run(campaign: Path, kpd_db):
+    out = campaign.parent / "out"
+    # The mini cases take 10-150 ms: on a loaded machine the whole run can be over before the
+    # kill lands. Then the run is repeated with cases 4x as long (bounded), until it is caught
+    # in the middle -- the state this test is about.
+    stop_time = 0.6
+    for _ in range(4):
+        man = _killed_after_first_case(campaign, out)
+        done_before = {n for n, c in man["cases"].items() if c["status"] == "ok"}
+        if len(done_before) < 7:
+            break
+        shutil.rmtree(out)
+        longer = stop_time * 4
+        campaign.write_text(campaign.read_text().replace(f"stop_time = {stop_time}",
+                                                         f"stop_time = {longer}"))
+        stop_time = longer
     assert man["complete"] is False
-    done_before = {n for n, c in man["cases"].items() if c["status"] == "ok"}
     assert 1 <= len(done_before) < 7
     report = run_campaign(campaign, out, jobs=2, progress=False, report=False)
     assert set(report.kept) >= done_before and len(report.kept) + len(report.ran) == 7
