@@ -287,7 +287,7 @@ static int band_setup(SUNLinearSolver S, SUNMatrix A) {
   sunindextype k = band_factor(&BAND(S)->f, A);
   FLUSH_END
   BAND(S)->last_flag = k;
-  return k == 0 ? SUNLS_SUCCESS : SUNLS_LUFACT_FAIL; /* recoverable: CVODE retries */
+  return k == 0 ? 0 : SUNLS_LUFACT_FAIL; /* recoverable: CVODE retries */
 }
 
 static int band_solve(SUNLinearSolver S, SUNMatrix A, N_Vector x, N_Vector b, sunrealtype tol) {
@@ -311,7 +311,7 @@ static int band_solve(SUNLinearSolver S, SUNMatrix A, N_Vector x, N_Vector b, su
     for (sunindextype k = 0; k < n; k++) xv[c->perm[k]] = fabs(w[k]) < TINY ? 0.0 : w[k];
   }
   c->last_flag = 0;
-  return SUNLS_SUCCESS;
+  return 0;
 }
 
 static sunindextype band_lastflag(SUNLinearSolver S) { return BAND(S)->last_flag; }
