@@ -210,19 +210,6 @@ static int jac_band(sunrealtype t, N_Vector y, N_Vector fy, SUNMatrix J, void *u
   return 0;
 }
 
-#ifdef HLC_HAVE_KLU
-/* CVodeReInit (at every event) re-initializes the linear solver, and KLU's initialize drops
- * its symbolic analysis: the next setup would run colamd and a full factorization again. The
- * pattern never changes, so this initialize keeps both, and the next setup refactors with the
- * kept pivot order (KLU itself factors afresh when its condition estimate degrades). */
-static int klu_initialize_keep(SUNLinearSolver S) {
-  SUNLinearSolverContent_KLU c = (SUNLinearSolverContent_KLU)S->content;
-  if (!c->symbolic || !c->numeric) c->first_factorize = 1;
-  c->last_flag = 0;
-  return 0;
-}
-#endif
-
 /* Greedy colouring of columns: two columns sharing a row never get the same group. */
 static int build_groups(sim *s) {
   int32_t n = s->n;
@@ -631,8 +618,11 @@ static int sim_setup_solver(sim *s, const hlc_sim_options *opt) {
     s->A = SUNSparseMatrix(s->n, s->n, s->nnz, CSC_MAT, s->ctx);
     if (!s->A) return -1;
     load_pattern(s, s->A);
+    /* CVodeReInit (every event) makes KLU analyse and factor afresh. Keeping its symbolic
+     * analysis and pivot order across restarts (7073580) saved 6 % of the aircraft's first
+     * second, but the refactorization with stale pivots made the Newton iteration fail at the
+     * drive's stop (extension at -20 degC, single hydraulic system): removed. */
     s->LS = SUNLinSol_KLU(s->y, s->A, s->ctx);
-    if (s->LS) s->LS->ops->initialize = klu_initialize_keep;
     st->linear_solver = "klu";
     if (!m->jacobian) {
       s->ytmp = N_VNew_Serial(s->n, s->ctx);

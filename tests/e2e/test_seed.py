@@ -185,3 +185,28 @@ def test_single_hydraulic_system_runs_at_half_speed(campaign):
                                                                    rel=0.01)
     s = summary(campaign, single)
     assert all(c["passed"] for c in s["checks"]), s["checks"]  # VDHM2 held by POB2
+
+
+def test_the_drive_slows_down_and_stops_at_full(tmp_path):
+    # The extension at -20 degC through the slow-down and the stop at FULL (27.4 s), which the
+    # shortened runs above never reach: KLU refactoring with pivots kept from before an event
+    # once made the Newton iteration fail right there (CV_CONV_FAILURE at 27.44 s).
+    seed = tomllib.loads(SEED.read_text())
+    seed["campaign"]["topology"] = str(ROOT / "examples" / "aircraft.hlm")
+    ext = next(p for p in seed["procedure"] if p["name"] == "extension")
+    ext.update(temperature=-20, value_type="nominal", stop_time=30.0)
+    seed["procedure"] = [ext]
+    seed["report"]["plot"] = []
+    toml = tmp_path / "stop.toml"
+    toml.write_text(tomli_w.dumps(seed))
+    env = {**os.environ, "HLC_KPD_DB": str(tmp_path / "kpd.sqlite")}
+    r = subprocess.run([sys.executable, "-m", "hlc", "campaign", "run", str(toml), "-o",
+                        str(tmp_path / "out"), "-q"], capture_output=True, text=True, env=env)
+    assert r.returncode == 0, r.stdout + r.stderr
+    case = "extension_m20C_nominal"
+    assert summary(tmp_path / "out", case)["status"] == "ok"
+    t, moving = result(tmp_path / "out", case, "command.moving")
+    stopped = t[np.flatnonzero(moving == 1)[-1] + 1]
+    assert 25.0 < stopped < 29.0  # FULL reached (seed: 0 -> FULL in ~27 s at -20 degC)
+    t, w = result(tmp_path / "out", case, "vdhm1.w")
+    assert abs(w[-1]) < 0.01 * np.max(np.abs(w))  # the motors stand still at the end
