@@ -181,6 +181,7 @@ class ContextBuilder:
                 self.lu_caches[key] = st.alloc(7 + 5 * n * n + 4 * n + len(nonzeros))  # HLC_LU_CACHE_WORK
             # a Jacobian tangent: most column groups leave a system's right-hand side 0
             flags = " | ".join(f for f, on in (("HLC_SOLVE_MIXED", b.mixed),
+                                               ("HLC_SPLIT(e->d)", b.mixed),
                                                ("HLC_SOLVE_ZERO_RHS", seq.name == "tan")) if on)
             pos = f"hlcg_pos{self.lu_caches[key]}"
             decl.append(f"static const int32_t {pos}[] = {{{', '.join(map(str, nonzeros))}}};")
@@ -194,8 +195,10 @@ class ContextBuilder:
             for k, e in enumerate(b.matrix):
                 if not zero[k]:
                     seq.assign(st.w(a_off + k), e)
-            solve = "hlc_dense_solve_mixed" if b.mixed else "hlc_dense_solve"
-            call = f"{solve}({n}, w + {a_off}, w + {b_off})"
+            if b.mixed:
+                call = f"hlc_dense_solve_mixed({n}, w + {a_off}, w + {b_off}, HLC_SPLIT(e->d))"
+            else:
+                call = f"hlc_dense_solve({n}, w + {a_off}, w + {b_off})"
         for i, e in enumerate(b.rhs):
             seq.assign(st.w(b_off + i), e)
         solve = [f"if ({call} != 0)",

@@ -315,8 +315,9 @@ def _mixed(block: AlgebraicLoop, m: _Model, label: str) -> list[P.Block] | None:
             return None  # only the right-hand side switches: tearing is safe
         # Unknowns all of whose coefficients switch (the locked torques `sa` of friction
         # elements: Lagrange multipliers) go last, so that when two stuck elements hold one
-        # motion and the system is singular, the last multiplier is the undetermined one
-        # (hlc_dense_solve_mixed sets it to 0: the other element takes the load).
+        # motion and the system is singular, the last multiplier is the undetermined one (the
+        # runtime's basic split sets it to 0; its default, the minimum-norm split, does not
+        # depend on the order).
         multiplier = [all(switches[i][j] for i in range(n) if matrix[i * n + j] != 0)
                       for j in range(n)]
         order = sorted(range(n), key=lambda j: multiplier[j])

@@ -196,6 +196,9 @@ typedef struct hlc_data {
   int32_t terminal;                   /* terminal() */
   int32_t sampling;                   /* 1 during the iteration at a time event: sample() */
   int32_t guessing;                   /* first pass of an iteration step (see event_update) */
+  int32_t singular_basic;             /* 1: singular locked systems take the basic solution, not
+                                         the minimum-norm one (events.c, from a failed step of
+                                         the event iteration until the next event) */
   long rel_changes;                   /* relation indicators changed by event_update */
   hlc_real next_time_event;           /* written by next_time_event */
   int32_t *reinit_flag, *reinit_state;/* [n_reinits] pending reinits */
@@ -476,8 +479,9 @@ static inline hlc_real hlc_sign(hlc_real x) { return x > 0 ? 1.0 : (x < 0 ? -1.0
 int hlc_dense_solve(int32_t n, hlc_real *A, hlc_real *b);
 /* The same for a system whose matrix depends on discrete values (a mixed system): a singular
  * but consistent one -- two stuck friction elements holding one motion share a torque -- gets
- * the basic solution with its undetermined unknowns (the last columns) 0. */
-int hlc_dense_solve_mixed(int32_t n, hlc_real *A, hlc_real *b);
+ * its minimum-norm solution, or with flags HLC_SOLVE_BASIC its basic solution (the
+ * undetermined unknowns, the last columns, 0). Generated code passes HLC_SPLIT(d). */
+int hlc_dense_solve_mixed(int32_t n, hlc_real *A, hlc_real *b, int flags);
 
 /* Doubles of work space hlc_dense_solve_cached needs for an n x n system with nnz structural
  * nonzeros. */
@@ -494,7 +498,9 @@ int hlc_dense_solve_mixed(int32_t n, hlc_real *A, hlc_real *b);
  * differ) if the cached matrix is regular (or consistent), without comparing it: for Jacobian
  * tangents (most of which do not reach a given system), whose matrix the rhs evaluation just
  * before has solved with. */
-enum { HLC_SOLVE_MIXED = 1, HLC_SOLVE_ZERO_RHS = 2 };
+enum { HLC_SOLVE_MIXED = 1, HLC_SOLVE_ZERO_RHS = 2, HLC_SOLVE_BASIC = 4 };
+/* The split of singular locked systems the instance uses now (hlc_data.singular_basic). */
+#define HLC_SPLIT(d) ((d)->singular_basic ? HLC_SOLVE_BASIC : 0)
 int hlc_dense_solve_cached(int32_t n, int32_t nnz, const int32_t *pos, const hlc_real *vals,
                            hlc_real *b, int flags, hlc_real *cache);
 

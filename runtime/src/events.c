@@ -116,11 +116,70 @@ static int resolve_cycle(hlc_data *d, hlc_real t, const char *flip_step, long *p
   return 0;
 }
 
+/* Passes with pre() fixed until relations and discrete values settle (at most CYCLE_PASSES).
+ * Returns 1 if they settled with d == pre_d (a fixed point of the whole iteration), 0 if not,
+ * < 0 if the model failed. */
+static int settles_at_pre(hlc_data *d, hlc_real t, hlc_real *d_prev, long *passes) {
+  const hlc_model *m = d->model;
+  int32_t nd = m->n_discrete;
+  d->guessing = 1;
+  for (int k = 0; k < CYCLE_PASSES; k++) {
+    memcpy(d_prev, d->d, sizeof(hlc_real) * (size_t)nd);
+    d->rel_changes = 0;
+    int erc = m->event_update(d, t, d->x);
+    ++*passes;
+    if (erc != 0) return -1;
+    int guessed = d->guessing;
+    d->guessing = 0;
+    if (guessed || d->rel_changes > 0 || differ(d->d, d_prev, nd)) continue;
+    return !differ(d->d, d->pre_d, nd);
+  }
+  return 0;
+}
+
+/* The advances of pre() went round in a cycle (pre_d came back to an earlier value): friction
+ * elements that start at each step and stop again. Try as pre() the combinations of the values
+ * the cycle's discrete variables took (those that differ between its two states) and keep the
+ * first that the iteration reproduces. Returns 1 if one was found, 0 if not (d, pre_d restored),
+ * < 0 if the model failed. */
+static int resolve_pre_cycle(hlc_data *d, hlc_real t, const hlc_real *a, const hlc_real *b,
+                             hlc_real *d_prev, hlc_real *save, long *passes) {
+  const hlc_model *m = d->model;
+  int32_t nd = m->n_discrete, idx[CYCLE_MAX_FLIPS];
+  int k = 0;
+  for (int32_t i = 0; i < nd; i++)
+    if (a[i] != b[i]) {
+      if (k == CYCLE_MAX_FLIPS) return 0;
+      idx[k++] = i;
+    }
+  if (k == 0) return 0;
+  memcpy(save, d->pre_d, sizeof(hlc_real) * (size_t)nd);
+  memcpy(save + nd, d->d, sizeof(hlc_real) * (size_t)nd);
+  for (unsigned mask = 0; mask < (1u << k); mask++) {
+    memcpy(d->pre_d, a, sizeof(hlc_real) * (size_t)nd);
+    for (int j = 0; j < k; j++)
+      if (mask >> j & 1u) d->pre_d[idx[j]] = save[idx[j]]; /* b's value (b may be pre_d) */
+    memcpy(d->d, d->pre_d, sizeof(hlc_real) * (size_t)nd);
+    int r = settles_at_pre(d, t, d_prev, passes);
+    if (r != 0) {
+      if (r > 0)
+        hlc_log(d, HLC_LOG_DEBUG, "event t = %.12g: a cycle of pre() resolved by a consistent "
+                "combination of %d discrete values", (double)t, k);
+      return r;
+    }
+  }
+  memcpy(d->pre_d, save, sizeof(hlc_real) * (size_t)nd);
+  memcpy(d->d, save + nd, sizeof(hlc_real) * (size_t)nd);
+  return 0;
+}
+
 int hlc_event_iteration(hlc_data *d, hlc_real t, int max_passes, char *msg, size_t len,
                         long *passes) {
   const hlc_model *m = d->model;
   int32_t nd = m->n_discrete, nr = m->n_relations;
-  hlc_real *d_prev = malloc(sizeof(hlc_real) * (size_t)(nd + nr + 1));
+  int32_t nx = m->n_states;
+  /* d_prev, rel_prev; then the entry state (d, pre_d, rel, x) for a restart with the basic split */
+  hlc_real *d_prev = malloc(sizeof(hlc_real) * (size_t)(7 * nd + 2 * nr + nx + 1));
   char *flip_d = calloc((size_t)(nd + 2 * nr + 1), 1);
   if (!d_prev || !flip_d) {
     free(d_prev);
@@ -129,10 +188,18 @@ int hlc_event_iteration(hlc_data *d, hlc_real t, int max_passes, char *msg, size
     return HLC_ERR_SIMULATION;
   }
   hlc_real *rel_prev = d_prev + nd;
+  hlc_real *d0 = rel_prev + nr, *pre0 = d0 + nd, *rel0 = pre0 + nd, *x0 = rel0 + nr;
+  hlc_real *pre_old = x0 + nx, *pre_scratch = pre_old + nd, *pre_save = pre_scratch + nd;
+  int advances = 0, pre_cycle_tried = 0; /* pre_old: pre_d two advances ago */
   char *flip_rel = flip_d + nd, *flip_step = flip_rel + nr; /* flips in the current step */
-  int rc = HLC_OK, step_passes = 0;
+  int rc = HLC_OK, step_passes = 0, initial0 = d->initial, sampling0 = d->sampling;
+  memcpy(d0, d->d, sizeof(hlc_real) * (size_t)nd);
+  memcpy(pre0, d->pre_d, sizeof(hlc_real) * (size_t)nd);
+  memcpy(rel0, d->rel, sizeof(hlc_real) * (size_t)nr);
+  memcpy(x0, d->x, sizeof(hlc_real) * (size_t)nx);
   d->t = t;
   d->guessing = 1;
+  d->singular_basic = 0; /* the minimum-norm split, unless this iteration finds it inconsistent */
   for (int pass = 1;; pass++) {
     if (pass > max_passes) {
       chattering(d, flip_d, flip_rel, t, max_passes, msg, len);
@@ -159,12 +226,35 @@ int hlc_event_iteration(hlc_data *d, hlc_real t, int max_passes, char *msg, size
       note_changes(d->rel, rel_prev, nr, flip_rel);
     }
     if (guessed || d->rel_changes > 0 || differ(d->d, d_prev, nd)) { /* not settled */
+      if (step_passes == CYCLE_PASSES / 2) memset(flip_step, 0, (size_t)nr); /* the cycling ones */
       note_changes(d->rel, rel_prev, nr, flip_step);
-      if (++step_passes == CYCLE_PASSES && resolve_cycle(d, t, flip_step, passes) < 0) {
-        snprintf(msg, len, "event iteration at t = %.10g failed: %s", (double)t,
-                 d->message[0] ? d->message : "(no message from the model)");
-        rc = HLC_ERR_SIMULATION;
-        break;
+      if (++step_passes == CYCLE_PASSES) {
+        int found = resolve_cycle(d, t, flip_step, passes);
+        if (found < 0) {
+          snprintf(msg, len, "event iteration at t = %.10g failed: %s", (double)t,
+                   d->message[0] ? d->message : "(no message from the model)");
+          rc = HLC_ERR_SIMULATION;
+          break;
+        }
+        if (found == 0 && !d->singular_basic) {
+          /* The minimum-norm split of a singular locked system spreads round-off-sized torques
+           * over stuck elements that carry nothing (a loop of them), and relations on their
+           * sign may then have no consistent combination: the iteration starts again with the
+           * basic split (exact zeros), which then holds until the next event. */
+          d->singular_basic = 1;
+          step_passes = 0;
+          memset(flip_step, 0, (size_t)nr);
+          memcpy(d->d, d0, sizeof(hlc_real) * (size_t)nd);
+          memcpy(d->pre_d, pre0, sizeof(hlc_real) * (size_t)nd);
+          memcpy(d->rel, rel0, sizeof(hlc_real) * (size_t)nr);
+          memcpy(d->x, x0, sizeof(hlc_real) * (size_t)nx);
+          d->initial = initial0;
+          d->sampling = sampling0;
+          d->guessing = 1;
+          for (int32_t k = 0; k < m->n_reinits; k++) d->reinit_flag[k] = 0;
+          hlc_log(d, HLC_LOG_DEBUG, "event t = %.12g: no consistent combination; the iteration "
+                  "starts again with the basic split of singular locked systems", (double)t);
+        }
       }
       continue;
     }
@@ -177,8 +267,21 @@ int hlc_event_iteration(hlc_data *d, hlc_real t, int max_passes, char *msg, size
       d->reinit_flag[k] = 0;
       reinit = 1;
     }
+    if (!reinit && advances >= 1 && !pre_cycle_tried && !differ(d->d, pre_old, nd)) {
+      pre_cycle_tried = 1; /* d == pre() of two advances ago: a 2-cycle of the advances */
+      int r = resolve_pre_cycle(d, t, pre_old, d->pre_d, pre_scratch, pre_save, passes);
+      if (r < 0) {
+        snprintf(msg, len, "event iteration at t = %.10g failed: %s", (double)t,
+                 d->message[0] ? d->message : "(no message from the model)");
+        rc = HLC_ERR_SIMULATION;
+        break;
+      }
+      if (r > 0) continue; /* settled with d == pre_d: the next pass confirms it */
+    }
     if (reinit || differ(d->d, d->pre_d, nd)) {
       if (2 * pass > max_passes) note_changes(d->d, d->pre_d, nd, flip_d);
+      memcpy(pre_old, d->pre_d, sizeof(hlc_real) * (size_t)nd);
+      advances++;
       memcpy(d->pre_d, d->d, sizeof(hlc_real) * (size_t)nd);
       d->initial = 0; /* initial() holds until the first advance of pre() */
       d->guessing = 1;

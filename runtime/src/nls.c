@@ -66,15 +66,58 @@ static hlc_real largest_entry(int32_t n, const hlc_real *A, int32_t k, int32_t *
   return best;
 }
 
+/* An orthonormal basis of the null space of the eliminated, column-permuted matrix U (row-major
+ * n x n, upper triangular in its first `rank` rows): for each free column f the vector with
+ * U11 w = -U[:, f] above and e_f below, orthonormalized (modified Gram-Schmidt). Q receives the
+ * n - rank vectors of n doubles. */
+static void null_basis(int32_t n, int32_t rank, const hlc_real *U, hlc_real *Q) {
+  for (int32_t f = rank; f < n; f++) {
+    hlc_real *q = Q + (size_t)(f - rank) * (size_t)n;
+    for (int32_t j = rank; j < n; j++) q[j] = j == f ? 1.0 : 0.0;
+    for (int32_t k = rank - 1; k >= 0; k--) {
+      const hlc_real *rk = U + (size_t)k * (size_t)n;
+      hlc_real s = -rk[f];
+      for (int32_t j = k + 1; j < rank; j++) s -= rk[j] * q[j];
+      q[k] = s / rk[k];
+    }
+    for (int32_t g = rank; g <= f; g++) {
+      const hlc_real *p = Q + (size_t)(g - rank) * (size_t)n;
+      hlc_real d = 0;
+      if (g < f) {
+        for (int32_t j = 0; j < n; j++) d += p[j] * q[j];
+        for (int32_t j = 0; j < n; j++) q[j] -= d * p[j];
+      } else {
+        for (int32_t j = 0; j < n; j++) d += q[j] * q[j];
+        d = 1.0 / sqrt(d);
+        for (int32_t j = 0; j < n; j++) q[j] *= d;
+      }
+    }
+  }
+}
+
+/* z minus its projection on the span of the m orthonormal vectors Q: the solution of least norm
+ * among all z + null-space vectors. */
+static void project_out(int32_t n, int32_t m, const hlc_real *Q, hlc_real *z) {
+  for (int32_t g = 0; g < m; g++) {
+    const hlc_real *q = Q + (size_t)g * (size_t)n;
+    hlc_real d = 0;
+    for (int32_t j = 0; j < n; j++) d += q[j] * z[j];
+    for (int32_t j = 0; j < n; j++) z[j] -= d * q[j];
+  }
+}
+
 /* Continue the elimination of A z = b from step k0 with complete pivoting. A rank-deficient
- * but consistent system -- two stuck friction elements holding the same motion share one torque
- * (msl-rotational.md §7) -- gets the basic solution: the undetermined unknowns (the last
- * columns: the compiler puts the locked torques of friction elements last) are 0, i.e. the
- * other element takes the load; an inconsistent system fails. */
+ * but consistent system -- two stuck friction elements holding the same motion, whose locked
+ * torques only have a determined sum (msl-rotational.md §7) -- gets the minimum-norm solution
+ * (the basic solution, undetermined unknowns 0, minus its null-space component): the elements
+ * share the load instead of one taking all of it, whatever the order of the unknowns, as a
+ * least-squares solver would give (this reproduces Dymola's choice in LossyGearDemo2); with
+ * `basic`, the basic solution itself (the last locked torque 0: the other element takes it). An
+ * inconsistent system fails. */
 static int solve_deficient(int32_t n, hlc_real *A, hlc_real *b, int32_t k0, hlc_real tol,
-                           hlc_real btol) {
+                           hlc_real btol, int basic) {
   int32_t *perm = malloc(sizeof(int32_t) * (size_t)n);
-  hlc_real *z = malloc(sizeof(hlc_real) * (size_t)n);
+  hlc_real *z = malloc(sizeof(hlc_real) * (size_t)n * (size_t)(n + 1)); /* z, then the basis */
   if (!perm || !z) {
     free(perm);
     free(z);
@@ -113,6 +156,10 @@ static int solve_deficient(int32_t n, hlc_real *A, hlc_real *b, int32_t k0, hlc_
       z[k] = s / rk[k];
       if (!isfinite(z[k])) rc = k + 1;
     }
+    if (!basic) {
+      null_basis(n, rank, A, z + n);
+      project_out(n, n - rank, z + n, z);
+    }
     for (int32_t j = 0; j < n; j++) b[perm[j]] = z[j];
   }
   free(perm);
@@ -120,6 +167,8 @@ static int solve_deficient(int32_t n, hlc_real *A, hlc_real *b, int32_t k0, hlc_
   return rc;
 }
 
+/* deficient_ok: 0 fail on a singular matrix; 1 minimum-norm solution of a consistent one; 2 its
+ * basic solution */
 static int dense_solve(int32_t n, hlc_real *A, hlc_real *b, int deficient_ok) {
   if (n == 1 && A[0] != 0 && isfinite(A[0])) { /* the general code's result, without its loops */
     b[0] = b[0] / A[0];
@@ -144,7 +193,7 @@ static int dense_solve(int32_t n, hlc_real *A, hlc_real *b, int deficient_ok) {
       }
     }
     if (!(best > tol))
-      return deficient_ok ? solve_deficient(n, A, b, k, tol, btol) : k + 1;
+      return deficient_ok ? solve_deficient(n, A, b, k, tol, btol, deficient_ok == 2) : k + 1;
     if (piv != k) swap_rows(n, A, b, k, piv);
     eliminate(n, A, b, k);
   }
@@ -160,7 +209,9 @@ static int dense_solve(int32_t n, hlc_real *A, hlc_real *b, int deficient_ok) {
 
 int hlc_dense_solve(int32_t n, hlc_real *A, hlc_real *b) { return dense_solve(n, A, b, 0); }
 
-int hlc_dense_solve_mixed(int32_t n, hlc_real *A, hlc_real *b) { return dense_solve(n, A, b, 1); }
+int hlc_dense_solve_mixed(int32_t n, hlc_real *A, hlc_real *b, int flags) {
+  return dense_solve(n, A, b, (flags & HLC_SOLVE_BASIC) ? 2 : 1);
+}
 
 /* ------------------------------------------------------------------------------------------ */
 /* factor once, substitute many times (systems whose matrix changes only at events)           */
@@ -168,13 +219,14 @@ int hlc_dense_solve_mixed(int32_t n, hlc_real *A, hlc_real *b) { return dense_so
 
 /* Cache layout (HLC_LU_CACHE_WORK(n, nnz) doubles of d->work, zero-initialised = empty):
  *   [0] 1 once filled   [1] status   [2] rank   [3] amax   [4] 1 if LU is finite   [5] spare
- *   doubles: A (the dense matrix it was factored from), LU (the eliminated matrix with the multipliers
+ *   doubles: A (the dense matrix it was factored from; after a deficient factorization the
+ *   orthonormal null-space basis), LU (the eliminated matrix with the multipliers
  *   below the diagonal), piv[n] (the row swapped with k at step k), perm[n] (the column order),
  *   z[n] (scratch), lval[n*n], uval[n*n];
  *   then int32: lptr[n+1], lidx[n*n], uptr[n+1], uidx[n*n]: the nonzero multipliers of each
  *   column of L and the nonzero entries right of the diagonal of each row of U;
  *   at HLC_LU_CACHE_WORK(n, 0): the nnz values A was scattered from (compared at each call).
- * status: 0 regular, -1 deficient (basic solution), > 0 the failure code of dense_solve, which
+ * status: 0 regular, -1 deficient (minimum-norm solution), > 0 the failure code of dense_solve, which
  * depends on A only. The substitution repeats dense_solve's operations on b in the same order,
  * skipping only products with a zero factor (dense_solve skips zero multipliers itself; a row of
  * U whose sum comes out zero is redone in full, so even the sign of a zero is the same): the
@@ -306,6 +358,7 @@ static void lu_factor(int32_t n, hlc_real *c, int deficient_ok) {
   }
   v.lptr[n] = nl;
   v.uptr[n] = nu;
+  if (full) null_basis(n, rank, LU, v.A); /* A is not needed any more: it holds the basis */
 }
 
 /* y[k] - sum_{j>k} U[k][j] y[j] with every term, as dense_solve computes it */
@@ -336,7 +389,7 @@ static int zero_rhs_shortcut(int32_t n, const hlc_real *b, int flags, const hlc_
   return i == n;
 }
 
-static int lu_substitute(int32_t n, hlc_real *b, hlc_real *c);
+static int lu_substitute(int32_t n, hlc_real *b, hlc_real *c, int basic);
 
 int hlc_dense_solve_cached(int32_t n, int32_t nnz, const int32_t *pos, const hlc_real *vals,
                            hlc_real *b, int flags, hlc_real *c) {
@@ -349,11 +402,11 @@ int hlc_dense_solve_cached(int32_t n, int32_t nnz, const int32_t *pos, const hlc
     memcpy(kept, vals, sizeof(hlc_real) * (size_t)nnz);
     lu_factor(n, c, (flags & HLC_SOLVE_MIXED) != 0);
   }
-  return lu_substitute(n, b, c);
+  return lu_substitute(n, b, c, (flags & HLC_SOLVE_BASIC) != 0);
 }
 
 /* The substitution with the cached factors (see the cache layout above). */
-static int lu_substitute(int32_t n, hlc_real *b, hlc_real *c) {
+static int lu_substitute(int32_t n, hlc_real *b, hlc_real *c, int basic) {
   int status = (int)c[1];
   if (status > 0) return status;
   lu_view v = lu_layout(n, c);
@@ -380,7 +433,7 @@ static int lu_substitute(int32_t n, hlc_real *b, hlc_real *c) {
     }
     return 0;
   }
-  /* deficient: consistent -> the basic solution (solve_deficient) */
+  /* deficient: consistent -> the minimum-norm solution (solve_deficient) */
   hlc_real btol = 1e-9 * (bmax + c[3]);
   for (int32_t i = rank; i < n; i++)
     if (!(fabs(b[i]) <= btol)) return rank + 1;
@@ -394,6 +447,7 @@ static int lu_substitute(int32_t n, hlc_real *b, hlc_real *c) {
     z[k] = u_row(&v, n, k, z, b[k]) / v.LU[(size_t)k * (size_t)n + (size_t)k];
     if (!isfinite(z[k])) rc = k + 1;
   }
+  if (!basic) project_out(n, n - rank, v.A, z);
   for (int32_t j = 0; j < n; j++) b[(int32_t)v.perm[j]] = z[j];
   return rc;
 }

@@ -63,6 +63,29 @@ end Loop;
     assert message.split("still switching:")[1].split("\n")[0].strip() == "b"
 
 
+def test_advances_of_pre_that_go_round_settle_on_a_consistent_combination(tmp_path):
+    # At x = 0.5 the plain iteration alternates (a, b) = (T, T), (F, F), ... for ever; (T, F) and
+    # (F, T) are both consistent. The event iteration tries the combinations of the values the
+    # cycle took (the first found: a from the later state) instead of failing.
+    path = tmp_path / "m.hlm"
+    path.write_text("""
+model Swap "two flags that each switch off the other"
+  Real x(start=0, fixed=true);
+  Boolean a(start=false);
+  Boolean b(start=false);
+equation
+  der(x) = 1;
+  a = x > 0.5 and not pre(b);
+  b = x > 0.5 and not pre(a);
+end Swap;
+""")
+    r = hlc.compile(path, cache_root=tmp_path / "cache").simulate(stop_time=1, interval=0.1)
+    after = r["time"] > 0.5 + 1e-9
+    assert np.all(r["a"][after] == 1) and np.all(r["b"][after] == 0)
+    assert np.all(r["a"][r["time"] < 0.5 - 1e-9] == 0)
+    assert r.stats["state_events"] == 1
+
+
 def test_events_that_fire_forever_stop_with_the_relation_named(tmp_path):
     message = _fails(tmp_path, """
 model Zeno "a sliding mode: x is pushed back across 0 whichever side it is on"

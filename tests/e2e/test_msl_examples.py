@@ -30,18 +30,7 @@ def test_matches_reference_on_every_compared_signal(name):
 HYBRID = {"Friction": (8, 1), "CoupledClutches": (9, 2), "Backlash": (53, 0),
           "LossyGearDemo1": None,
           "LossyGearDemo2": None}
-HYBRID_KNOWN_BUGS = {  # mode sequences only: the continuous signals of every port match
-    "LossyGearDemo2": "at t = 0.0636 the bearing friction and the lossy gear stick on the "
-                      "same shaft: the locked system is singular and more than one Boolean "
-                      "combination is consistent. hlc's basic solution lets the bearing start "
-                      "backwards (Dymola: forwards), so its label sequence differs until "
-                      "0.3083; the gear's 0 -> 1 is at 0.1801 (0.2304); the motion (Inertia2) "
-                      "and the later switches at 0.3083, 0.4562 and 0.4727 agree. The "
-                      "minimum-norm solution of the singular system reproduces every Dymola "
-                      "switch, but was not adopted: in the aircraft the ADGB's two efficiency "
-                      "flags then cycle without a consistent combination after the -55 degC "
-                      "disconnection (bench/README.md, hybrid section)",
-}
+HYBRID_KNOWN_BUGS: dict[str, str] = {}  # port -> why its mode sequence differs (none now)
 DISCRETE_SUFFIXES = ("mode", "startForward", "startBackward")
 
 

@@ -68,7 +68,7 @@ int main(void) {
         memcpy(A2, A, sizeof A);
         memcpy(b2, b, sizeof b);
         memcpy(b3, b, sizeof b);
-        int r1 = mixed ? hlc_dense_solve_mixed(n, A2, b2) : hlc_dense_solve(n, A2, b2);
+        int r1 = mixed ? hlc_dense_solve_mixed(n, A2, b2, 0) : hlc_dense_solve(n, A2, b2);
         int r2 = hlc_dense_solve_cached(n, nnz, pos, vals, b3, f, cache);
         int differ = 0;
         for (int i = 0; i < n && r1 == 0; i++)
