@@ -59,6 +59,11 @@ static void chattering(const hlc_data *d, const char *flip_d, const char *flip_r
              "new value (not pre()) or conditions that contradict each other");
 }
 
+/* flip[0 .. n) := 0 */
+static void clear_flips(char *flip, int32_t n) {
+  for (int32_t i = 0; i < n; i++) flip[i] = 0;
+}
+
 static void note_changes(const hlc_real *now, const hlc_real *before, int32_t n, char *flip) {
   for (int32_t i = 0; i < n; i++)
     if (now[i] != before[i]) flip[i] = 1;
@@ -226,7 +231,7 @@ int hlc_event_iteration(hlc_data *d, hlc_real t, int max_passes, char *msg, size
       note_changes(d->rel, rel_prev, nr, flip_rel);
     }
     if (guessed || d->rel_changes > 0 || differ(d->d, d_prev, nd)) { /* not settled */
-      if (step_passes == CYCLE_PASSES / 2) memset(flip_step, 0, (size_t)nr); /* the cycling ones */
+      if (step_passes == CYCLE_PASSES / 2) clear_flips(flip_step, nr); /* the cycling ones */
       note_changes(d->rel, rel_prev, nr, flip_step);
       if (++step_passes == CYCLE_PASSES) {
         int found = resolve_cycle(d, t, flip_step, passes);
@@ -243,7 +248,7 @@ int hlc_event_iteration(hlc_data *d, hlc_real t, int max_passes, char *msg, size
            * basic split (exact zeros), which then holds until the next event. */
           d->singular_basic = 1;
           step_passes = 0;
-          memset(flip_step, 0, (size_t)nr);
+          clear_flips(flip_step, nr);
           memcpy(d->d, d0, sizeof(hlc_real) * (size_t)nd);
           memcpy(d->pre_d, pre0, sizeof(hlc_real) * (size_t)nd);
           memcpy(d->rel, rel0, sizeof(hlc_real) * (size_t)nr);
@@ -259,7 +264,7 @@ int hlc_event_iteration(hlc_data *d, hlc_real t, int max_passes, char *msg, size
       continue;
     }
     step_passes = 0;
-    memset(flip_step, 0, (size_t)nr);
+    clear_flips(flip_step, nr);
     int reinit = 0;
     for (int32_t k = 0; k < m->n_reinits; k++) {
       if (!d->reinit_flag[k]) continue;
