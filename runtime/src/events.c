@@ -59,6 +59,12 @@ static void chattering(const hlc_data *d, const char *flip_d, const char *flip_r
              "new value (not pre()) or conditions that contradict each other");
 }
 
+/* msg for an event_update that returned an error */
+static void model_failed(const hlc_data *d, hlc_real t, char *msg, size_t len) {
+  snprintf(msg, len, "event iteration at t = %.10g failed: %s", (double)t,
+           d->message[0] ? d->message : "(no message from the model)");
+}
+
 /* flip[0 .. n) := 0 */
 static void clear_flips(char *flip, int32_t n) {
   for (int32_t i = 0; i < n; i++) flip[i] = 0;
@@ -195,7 +201,7 @@ int hlc_event_iteration(hlc_data *d, hlc_real t, int max_passes, char *msg, size
   hlc_real *rel_prev = d_prev + nd;
   hlc_real *d0 = rel_prev + nr, *pre0 = d0 + nd, *rel0 = pre0 + nd, *x0 = rel0 + nr;
   hlc_real *pre_old = x0 + nx, *pre_scratch = pre_old + nd, *pre_save = pre_scratch + nd;
-  int advances = 0, pre_cycle_tried = 0; /* pre_old: pre_d two advances ago */
+  int advances = 0, pre_cycle_tried = 0; /* pre_old: pre_d before the last advance */
   char *flip_rel = flip_d + nd, *flip_step = flip_rel + nr; /* flips in the current step */
   int rc = HLC_OK, step_passes = 0, initial0 = d->initial, sampling0 = d->sampling;
   memcpy(d0, d->d, sizeof(hlc_real) * (size_t)nd);
@@ -220,8 +226,7 @@ int hlc_event_iteration(hlc_data *d, hlc_real t, int max_passes, char *msg, size
     int guessed = d->guessing;
     d->guessing = 0;
     if (erc != 0) {
-      snprintf(msg, len, "event iteration at t = %.10g failed: %s", (double)t,
-               d->message[0] ? d->message : "(no message from the model)");
+      model_failed(d, t, msg, len);
       rc = HLC_ERR_SIMULATION;
       break;
     }
@@ -236,8 +241,7 @@ int hlc_event_iteration(hlc_data *d, hlc_real t, int max_passes, char *msg, size
       if (++step_passes == CYCLE_PASSES) {
         int found = resolve_cycle(d, t, flip_step, passes);
         if (found < 0) {
-          snprintf(msg, len, "event iteration at t = %.10g failed: %s", (double)t,
-                   d->message[0] ? d->message : "(no message from the model)");
+          model_failed(d, t, msg, len);
           rc = HLC_ERR_SIMULATION;
           break;
         }
@@ -256,6 +260,7 @@ int hlc_event_iteration(hlc_data *d, hlc_real t, int max_passes, char *msg, size
           d->initial = initial0;
           d->sampling = sampling0;
           d->guessing = 1;
+          advances = pre_cycle_tried = 0;
           for (int32_t k = 0; k < m->n_reinits; k++) d->reinit_flag[k] = 0;
           hlc_log(d, HLC_LOG_DEBUG, "event t = %.12g: no consistent combination; the iteration "
                   "starts again with the basic split of singular locked systems", (double)t);
@@ -273,11 +278,10 @@ int hlc_event_iteration(hlc_data *d, hlc_real t, int max_passes, char *msg, size
       reinit = 1;
     }
     if (!reinit && advances >= 1 && !pre_cycle_tried && !differ(d->d, pre_old, nd)) {
-      pre_cycle_tried = 1; /* d == pre() of two advances ago: a 2-cycle of the advances */
+      pre_cycle_tried = 1; /* d == pre() before the last advance: a 2-cycle of the advances */
       int r = resolve_pre_cycle(d, t, pre_old, d->pre_d, pre_scratch, pre_save, passes);
       if (r < 0) {
-        snprintf(msg, len, "event iteration at t = %.10g failed: %s", (double)t,
-                 d->message[0] ? d->message : "(no message from the model)");
+        model_failed(d, t, msg, len);
         rc = HLC_ERR_SIMULATION;
         break;
       }
