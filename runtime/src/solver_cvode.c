@@ -592,6 +592,11 @@ static int sim_setup_solver(sim *s, const hlc_sim_options *opt) {
   if (f == CV_SUCCESS) f = CVodeSVtolerances(s->mem, s->run.tolerance, s->atol);
   if (f == CV_SUCCESS) f = CVodeSetMaxNumSteps(s->mem, s->max_steps);
   if (f == CV_SUCCESS) f = CVodeSetStopTime(s->mem, s->run.stop_time);
+  /* BDF of order 3-5 is unstable for lightly damped modes near the imaginary axis: the shafts'
+   * torsion modes made CVODE hold steps of 0.3 ms for seconds (error-test failures at order 4).
+   * Its stability-limit detection lowers the order instead: the aircraft's -55 degC extension
+   * 111,729 -> 31,292 steps (bench/README.md). */
+  if (f == CV_SUCCESS) f = CVodeSetStabLimDet(s->mem, SUNTRUE);
   if (f != CV_SUCCESS) {
     failure_message(s, st, f, s->run.start_time);
     return HLC_ERR_SIMULATION;
