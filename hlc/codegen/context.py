@@ -20,7 +20,7 @@ import symengine as se
 from hlc import __version__
 from hlc.codegen.errors import CodegenError
 from hlc.codegen.events import HybridCode, register_storage
-from hlc.codegen.jacobian import ForwardMode, color_columns
+from hlc.codegen.jacobian import ForwardMode, TangentSegment, color_columns, segment_tangent
 from hlc.codegen.literals import c_comment, c_double, c_int, c_string, c_string_or_null
 from hlc.codegen.lower import Lowerer, Part, Sequence, Storage
 from hlc.ir.plan import (DERIVATIVE, DISCRETE, PARAM, REAL, STATE, TIME, Assign, Block,
@@ -41,11 +41,13 @@ class CodegenOptions:
     cse: bool = True
     jacobian: bool = True          # forward-mode analytic Jacobian (else runtime FD)
     sparse_from_states: int = 32   # KLU from this many states up (toolchain.md §2)
+    tangent_segment_ops: int = 100  # operations per Jacobian tangent segment (jacobian.py)
 
     def banner(self) -> str:
         return (f"functions <= {self.max_function_stmts} statements, files <= "
                 f"{self.max_file_stmts}, cse {'on' if self.cse else 'off'}, jacobian "
-                f"{'forward-mode' if self.jacobian else 'finite differences'}")
+                f"{'forward-mode' if self.jacobian else 'finite differences'} (tangent "
+                f"segments of {self.tangent_segment_ops} operations)")
 
 
 @dataclass
@@ -182,7 +184,7 @@ class ContextBuilder:
             # a Jacobian tangent: most column groups leave a system's right-hand side 0
             flags = " | ".join(f for f, on in (("HLC_SOLVE_MIXED", b.mixed),
                                                ("HLC_SPLIT(e->d)", b.mixed),
-                                               ("HLC_SOLVE_ZERO_RHS", seq.name == "tan")) if on)
+                                               ("HLC_SOLVE_ZERO_RHS", seq.tangent)) if on)
             pos = f"hlcg_pos{self.lu_caches[key]}"
             decl.append(f"static const int32_t {pos}[] = {{{', '.join(map(str, nonzeros))}}};")
             call = (f"hlc_dense_solve_cached({n}, {len(nonzeros)}, {pos}, w + {vals}, "
@@ -299,7 +301,7 @@ class ContextBuilder:
         self._emit(seq, list(self.plan.discrete_start))
         return seq
 
-    def _jacobian(self) -> tuple[list[Part], dict[str, Any]] | None:
+    def _jacobian(self) -> dict[str, Any] | None:
         n = len(self.states)
         if not self.opt.jacobian or n == 0:
             self.jacobian_note = "finite differences (disabled)" if n else "none (no states)"
@@ -310,16 +312,24 @@ class ContextBuilder:
         outputs = {s.name: st.w(dxd + s.index) for s in self.ders}
         try:
             blocks = ForwardMode(st, seeds, outputs).run(self.plan.ode_blocks)
-            seq = Sequence("tan")
-            self._emit(seq, blocks)
-            parts = self.lowerer.lower(seq)
+            segments = segment_tangent(blocks, {st.w(seed + s.index): s.index
+                                                for s in self.states},
+                                       self.opt.tangent_segment_ops)
+            segment_parts = []
+            for k, sgm in enumerate(segments):
+                seq = Sequence(f"tan{k}", tangent=True)
+                self._emit(seq, sgm.blocks)
+                segment_parts.append(self.lowerer.lower(seq))
         except CodegenError as exc:
             self.jacobian_note = f"finite differences (forward mode unavailable: {exc})"
             return None
-        self.parts.extend(parts)
+        for parts in segment_parts:
+            self.parts.extend(parts)
         groups = color_columns(self.plan.jacobian_pattern, n)
-        self.jacobian_note = f"forward mode, {len(groups)} column groups"
-        return parts, {"xd": xd, "seed": seed, "dxd": dxd, "groups": groups}
+        self.jacobian_note = (f"forward mode, {len(groups)} column groups, "
+                              f"{len(segments)} tangent segments")
+        return {"xd": xd, "seed": seed, "dxd": dxd, "ran": st.alloc(len(segments)),
+                "groups": groups, "segments": segments, "segment_parts": segment_parts}
 
     # ---------------------------------------------------------------- tables
     def _info(self, name: str, unit: str, desc: str, type_: str, output: bool,
@@ -466,8 +476,8 @@ class ContextBuilder:
         ]
 
     def _model_functions(self, init_parts: list[Part], ode_parts: list[Part],
-                         jac: tuple[list[Part], dict[str, Any]] | None) -> list[Function]:
-        """The functions the descriptor points to (and the Jacobian's tangent callback)."""
+                         jac: dict[str, Any] | None) -> list[Function]:
+        """The functions the descriptor points to (and the Jacobian's segment callbacks)."""
         top = [
             Function("static int model_initialize(hlc_data *d)",
                      ["hlc_eval e = {d, d->t, d->x, d->xdot, NULL, NULL};"],
@@ -482,27 +492,55 @@ class ContextBuilder:
         ]
         if jac is None:
             return top
-        tan_parts, j = jac
-        groups = j["groups"]
-        start_ix = [0]
-        for g in groups:
-            start_ix.append(start_ix[-1] + len(g))
-        self._table("jac_group_start", "int32_t", _rows([str(v) for v in start_ix], 16))
-        self._table("jac_group_cols", "int32_t", _rows([str(c) for g in groups for c in g], 16))
-        self.callbacks.append(Function("HLC_INTERNAL int hlcg_tangent(hlc_eval *e)", [],
-                                       [f"{q.name}(e)" for q in tan_parts]))
+        groups = jac["groups"]
+        fields = self._segment_tables(groups, jac["segments"], jac["segment_parts"])
         top.append(Function(
             "static int model_jacobian(hlc_data *d, hlc_real t, const hlc_real *x, "
             "const hlc_real *xdot, hlc_real *jac)",
             ["hlc_real *const w = (hlc_real *)d->work;",
-             f"hlc_eval e = {{d, t, (hlc_real *)x, w + {j['xd']}, NULL, NULL}};",
-             "static const hlc_jac_groups groups = "
-             f"{{{len(groups)}, jac_group_start, jac_group_cols}};",
+             f"hlc_eval e = {{d, t, (hlc_real *)x, w + {jac['xd']}, NULL, NULL}};",
+             f"static const hlc_jac_groups groups = {{{', '.join(fields)}}};",
              "(void)xdot; /* recomputed: the tangents need every intermediate value */"],
             [f"{q.name}(&e)" for q in ode_parts],
-            f"return hlc_jacobian_forward(&e, &model, &groups, w + {j['seed']}, "
-            f"w + {j['dxd']}, hlcg_tangent, jac, {1 if self.sparse else 0});"))
+            f"return hlc_jacobian_forward(&e, &model, &groups, w + {jac['seed']}, "
+            f"w + {jac['dxd']}, w + {jac['ran']}, jac, {1 if self.sparse else 0});"))
         return top
+
+    def _segment_tables(self, groups: list[list[int]], segments: list[TangentSegment],
+                        segment_parts: list[list[Part]]) -> list[str]:
+        """The tables of hlc_jac_groups; returns its initializer fields."""
+        start_ix = [0]
+        for g in groups:
+            start_ix.append(start_ix[-1] + len(g))
+        functions = []
+        for k, parts in enumerate(segment_parts):
+            if len(parts) == 1:
+                functions.append(parts[0].name)
+                continue
+            name = f"hlcg_tseg{k}"
+            self.callbacks.append(Function(f"HLC_INTERNAL int {name}(hlc_eval *e)", [],
+                                           [f"{q.name}(e)" for q in parts]))
+            functions.append(name)
+        words = (len(segments) + 63) // 64
+        active = []
+        for g in groups:
+            cols = set(g)
+            bits = [0] * words
+            for s, sgm in enumerate(segments):
+                if not sgm.columns.isdisjoint(cols):
+                    bits[s // 64] |= 1 << (s % 64)
+            active += [f"UINT64_C(0x{b:016x})" for b in bits]
+        cell_start, cells = [0], []
+        for sgm in segments:
+            cells += [str(self.storage.work_index(c)) for c in sgm.cells]
+            cell_start.append(len(cells))
+        table = self._table
+        return [str(len(groups)), table("jac_group_start", "int32_t", _rows([str(v) for v in start_ix], 16)),
+                table("jac_group_cols", "int32_t", _rows([str(c) for g in groups for c in g], 16)),
+                str(len(segments)), table("jac_segments", "hlc_part_fn", _rows(functions, 4)),
+                table("jac_active", "uint64_t", _rows(active, 4)),
+                table("jac_cell_start", "int32_t", _rows([str(v) for v in cell_start], 16)),
+                table("jac_cells", "int32_t", _rows(cells, 16))]
 
     def _files(self) -> list[FileContext]:
         """Parts into files of at most `max_file_stmts` statements.  A model that needs more

@@ -16,11 +16,17 @@ is ordinary plan blocks (`Assign`, `LinearSystem`) over synthetic work-array nam
 the same code as the model itself.  With the columns grouped so that no two columns of a group
 share a row (greedy coloring, Curtis-Powell-Reid), one tangent evaluation per group fills the
 whole Jacobian (runtime: `hlc_jacobian_forward`).
+
+A group seeds only a few columns, and in a transmission most of the model does not depend on
+them: `segment_tangent` cuts the tangent blocks into short runs that know which columns they
+read (transitively), so that each group runs only the segments it reaches (the LRX-350
+aircraft: about 30 % of the tangent code per group; bench/README.md).
 """
 
 from __future__ import annotations
 
 from collections import ChainMap
+from dataclasses import dataclass
 from typing import Any, Mapping, MutableMapping, Sequence
 
 import symengine as se
@@ -210,3 +216,63 @@ def _live(blocks: list[Block], wanted: set[str]) -> list[Block]:
         kept.append(b)
     kept.reverse()
     return kept
+
+
+@dataclass(frozen=True)
+class TangentSegment:
+    """Consecutive tangent blocks that run (or are skipped) together.
+
+    `columns`: the states whose seeds the blocks read, through any chain of tangent cells; for a
+    group that seeds none of them every value the blocks compute is 0, so the runtime skips them
+    and only has to make sure that the `cells` they write read as 0 (hlc_jacobian_forward).
+    A block that reads no seed at all (an entry of a nonlinear block's own Jacobian, built with
+    unit seeds on its tears) computes what its readers need for every group: all columns."""
+
+    blocks: tuple[Block, ...]
+    columns: frozenset[int]
+    cells: tuple[str, ...]
+
+
+def _reads_writes(b: Block) -> tuple[list[Expr], tuple[str, ...]]:
+    if isinstance(b, Assign):
+        return [b.expr], (b.target,)
+    if isinstance(b, LinearSystem):
+        return [*b.matrix, *b.rhs], b.targets
+    raise TypeError(f"a tangent block is an Assign or a LinearSystem, not {type(b).__name__}")
+
+
+def segment_tangent(blocks: Sequence[Block], seed_column: Mapping[str, int],
+                    max_ops: int) -> list[TangentSegment]:
+    """Cut `blocks` (ForwardMode output, in order) into segments of about `max_ops`
+    operations; `seed_column` maps each seed cell to its state index."""
+    columns_of: dict[str, frozenset[int]] = {k: frozenset((j,)) for k, j in seed_column.items()}
+    every = frozenset(seed_column.values())
+    segments: list[TangentSegment] = []
+    run: list[Block] = []
+    run_columns: set[int] = set()
+    run_cells: list[str] = []
+    run_ops = 0
+
+    def close() -> None:
+        if run:
+            segments.append(TangentSegment(tuple(run), frozenset(run_columns), tuple(run_cells)))
+
+    for b in blocks:
+        exprs, targets = _reads_writes(b)
+        cols: set[int] = set()
+        for e in exprs:
+            for sym in e.free_symbols:
+                cols.update(columns_of.get(sym.name, ()))
+        frozen = frozenset(cols)
+        for t in targets:
+            columns_of[t] = frozen
+        ops = sum(se.count_ops(e) for e in exprs) + len(targets)
+        if run and run_ops + ops > max_ops:
+            close()
+            run, run_columns, run_cells, run_ops = [], set(), [], 0
+        run.append(b)
+        run_columns |= cols or every
+        run_cells.extend(targets)
+        run_ops += ops
+    close()
+    return segments

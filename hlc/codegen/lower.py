@@ -58,6 +58,7 @@ class Sequence:
 
     name: str  # C identifier stem, e.g. "ode"
     items: list[Assign | Raw] = field(default_factory=list)
+    tangent: bool = False  # a Jacobian tangent segment (its linear systems mostly get b = 0)
 
     def assign(self, target: str, expr: Expr) -> None:
         self.items.append(Assign(target, expr))
@@ -124,6 +125,13 @@ class Storage:
     def w(self, k: int) -> str:
         """Synthetic name of work cell k."""
         return self._synthetic(f"w{k}", f"w[{k}]", "w")
+
+    def work_index(self, name: str) -> int:
+        """k of the work cell `name` (a name made by `w`)."""
+        text, kind = self.access[name]
+        if kind != "w":
+            raise CodegenError(f"{name!r} is not a work cell")
+        return int(text[2:-1])
 
     def z(self, i: int) -> str:
         """Synthetic name of component i of an equation-system iterate."""

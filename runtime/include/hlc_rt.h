@@ -520,20 +520,34 @@ int hlc_newton_solve(hlc_eval *e, const char *label, int32_t n, hlc_real *z, hlc
                      hlc_system_fn jac, hlc_real *work);
 
 /* --- jacobian.c ------------------------------------------------------------------------------ */
+/* A generated function of the model (one segment of the Jacobian's tangent code). */
+typedef int (*hlc_part_fn)(hlc_eval *e);
+
 /* Column groups (structurally orthogonal columns of the CSC pattern) for forward-mode Jacobians:
- * the columns of group g are cols[start[g] .. start[g+1]). */
+ * the columns of group g are cols[start[g] .. start[g+1]). The tangent code comes in segments:
+ * segment s runs for group g iff bit s % 64 of active[g * words + s / 64] is set, words =
+ * (n_segments + 63) / 64 (it reads the seed of one of the group's columns); for the other
+ * groups all it computes is 0, and the work cells it writes, cells[cell_start[s] ..
+ * cell_start[s+1]), must read as 0. */
 typedef struct hlc_jac_groups {
   int32_t n_groups;
   const int32_t *start, *cols;
+  int32_t n_segments;
+  const hlc_part_fn *segments;
+  const uint64_t *active;
+  const int32_t *cell_start, *cells;
 } hlc_jac_groups;
 
 /* Assemble d xdot / d x from directional derivatives: for each group, seed[j] = 1 for the
- * group's columns (0 elsewhere), call tangent(e) which writes dxdot = J * seed, and scatter its
- * entries into jac (CSC values of the model's pattern when `sparse`, else column-major n x n).
- * seed and dxdot are n doubles each. Returns 0 or the tangent's error code. */
+ * group's columns (0 elsewhere), run the segments it reaches (they write dxdot = J * seed), and
+ * scatter the entries into jac (CSC values of the model's pattern when `sparse`, else
+ * column-major n x n). A skipped segment that ran for an earlier group has its cells zeroed
+ * first: ran[s] (n_segments doubles of d->work, zero-initialised like the cells) is 1 while
+ * segment s's cells may hold values. seed and dxdot are n doubles each. Returns 0 or the
+ * tangent's error code. */
 int hlc_jacobian_forward(hlc_eval *e, const hlc_model *m, const hlc_jac_groups *groups,
-                         hlc_real *seed, const hlc_real *dxdot, int (*tangent)(hlc_eval *e),
-                         hlc_real *jac, int sparse);
+                         hlc_real *seed, const hlc_real *dxdot, hlc_real *ran, hlc_real *jac,
+                         int sparse);
 
 /* --- sink_memory.c --------------------------------------------------------------------------- */
 /* An in-memory result sink (for cffi hosts): every row is time followed by the selected output

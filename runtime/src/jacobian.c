@@ -1,24 +1,39 @@
 /*
  * jacobian.c -- d xdot / d x from generated forward-mode (tangent) code.
  *
- * The generated tangent function computes dxdot = J * seed exactly (derivative rules applied
+ * The generated tangent code computes dxdot = J * seed exactly (derivative rules applied
  * symbolically at compile time). With the columns colored so that no two columns of one group
  * share a row (Curtis-Powell-Reid), one tangent evaluation per group yields all of the group's
- * columns: entry (i, j) of a column j in the group is dxdot[i].
+ * columns: entry (i, j) of a column j in the group is dxdot[i]. A group seeds a few columns
+ * only, so the evaluation runs just the segments of the tangent code that read their seeds
+ * (hlc_jac_groups); the others would compute zeros.
  */
 #include <string.h>
 
 #include "hlc_rt.h"
 
 int hlc_jacobian_forward(hlc_eval *e, const hlc_model *m, const hlc_jac_groups *groups,
-                         hlc_real *seed, const hlc_real *dxdot, int (*tangent)(hlc_eval *e),
-                         hlc_real *jac, int sparse) {
-  const int32_t n = m->n_states;
+                         hlc_real *seed, const hlc_real *dxdot, hlc_real *ran, hlc_real *jac,
+                         int sparse) {
+  const int32_t n = m->n_states, ns = groups->n_segments;
+  const size_t words = ((size_t)ns + 63) / 64;
+  hlc_real *const w = (hlc_real *)e->d->work;
   memset(seed, 0, sizeof(hlc_real) * (size_t)n);
   for (int32_t g = 0; g < groups->n_groups; g++) {
     const int32_t a = groups->start[g], b = groups->start[g + 1];
+    const uint64_t *active = groups->active + (size_t)g * words;
     for (int32_t k = a; k < b; k++) seed[groups->cols[k]] = 1.0;
-    int rc = tangent(e);
+    int rc = 0;
+    for (int32_t s = 0; s < ns && rc == 0; s++) {
+      if ((active[s / 64] >> (s % 64)) & 1u) {
+        ran[s] = 1.0; /* before the call: a failing segment may have written some cells */
+        rc = groups->segments[s](e);
+      } else if (ran[s] != 0.0) {
+        for (int32_t q = groups->cell_start[s]; q < groups->cell_start[s + 1]; q++)
+          w[groups->cells[q]] = 0.0;
+        ran[s] = 0.0;
+      }
+    }
     for (int32_t k = a; k < b; k++) seed[groups->cols[k]] = 0.0;
     if (rc != 0) return rc;
     for (int32_t k = a; k < b; k++) {

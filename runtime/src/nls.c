@@ -153,7 +153,7 @@ static int solve_deficient(int32_t n, hlc_real *A, hlc_real *b, int32_t k0, hlc_
       const hlc_real *rk = A + (size_t)k * (size_t)n;
       hlc_real s = b[k];
       for (int32_t j = k + 1; j < n; j++) s -= rk[j] * z[j];
-      z[k] = s / rk[k];
+      z[k] = s * (1.0 / rk[k]);
       if (!isfinite(z[k])) rc = k + 1;
     }
     if (!basic) {
@@ -201,7 +201,7 @@ static int dense_solve(int32_t n, hlc_real *A, hlc_real *b, int deficient_ok) {
     const hlc_real *rk = A + (size_t)k * (size_t)n;
     hlc_real s = b[k];
     for (int32_t j = k + 1; j < n; j++) s -= rk[j] * b[j];
-    b[k] = s / rk[k];
+    b[k] = s * (1.0 / rk[k]); /* as the cached substitution: see lu_factor */
     if (!isfinite(b[k])) return k + 1;
   }
   return 0;
@@ -221,7 +221,7 @@ int hlc_dense_solve_mixed(int32_t n, hlc_real *A, hlc_real *b, int flags) {
  *   [0] 1 once filled   [1] status   [2] rank   [3] amax   [4] 1 if LU is finite   [5] spare
  *   doubles: A (the dense matrix it was factored from; after a deficient factorization the
  *   orthonormal null-space basis), LU (the eliminated matrix with the multipliers
- *   below the diagonal), piv[n] (the row swapped with k at step k), perm[n] (the column order),
+ *   below the diagonal and the reciprocals of U's diagonal on it), piv[n] (the row swapped with k at step k), perm[n] (the column order),
  *   z[n] (scratch), lval[n*n], uval[n*n];
  *   then int32: lptr[n+1], lidx[n*n], uptr[n+1], uidx[n*n]: the nonzero multipliers of each
  *   column of L and the nonzero entries right of the diagonal of each row of U;
@@ -359,6 +359,12 @@ static void lu_factor(int32_t n, hlc_real *c, int deficient_ok) {
   v.lptr[n] = nl;
   v.uptr[n] = nu;
   if (full) null_basis(n, rank, LU, v.A); /* A is not needed any more: it holds the basis */
+  /* the diagonal of U as reciprocals: the substitutions multiply (a division's latency, on
+   * their critical path, was a fifth of their time); dense_solve does the same */
+  for (int32_t k = 0; k < rank; k++) {
+    hlc_real *u = LU + (size_t)k * (size_t)n + (size_t)k;
+    *u = 1.0 / *u;
+  }
 }
 
 /* y[k] - sum_{j>k} U[k][j] y[j] with every term, as dense_solve computes it */
@@ -370,13 +376,16 @@ static hlc_real u_row_dense(const hlc_real *LU, int32_t n, int32_t k, const hlc_
   return s;
 }
 
-/* The same over the nonzeros of the row; redone in full if it comes out 0 (the sign of a zero
- * can depend on the skipped terms) */
+/* The same over the nonzeros of the row, for finite y. The skipped terms are zeros, which can
+ * change only the sign of a zero sum: a sum that reaches 0 after a nonzero term is +0 and stays +0 whatever
+ * zeros follow (x - x = +0, +0 - (+-0) = +0), and so does one that starts at +0; only one
+ * starting at -0 is redone in full (-0 - (+0) = -0, but -0 - (-0) = +0). Redoing every zero
+ * sum (before) cost most of the tangents' substitutions, whose solutions are mostly 0. */
 static inline hlc_real u_row(const lu_view *v, int32_t n, int32_t k, const hlc_real *y,
                              hlc_real yk) {
   hlc_real s = yk;
   for (int32_t q = v->uptr[k]; q < v->uptr[k + 1]; q++) s -= v->uval[q] * y[v->uidx[q]];
-  return s == 0 ? u_row_dense(v->LU, n, k, y, yk) : s;
+  return s == 0 && signbit(yk) ? u_row_dense(v->LU, n, k, y, yk) : s;
 }
 
 /* b = 0 with HLC_SOLVE_ZERO_RHS and a cached regular (or consistent) matrix: z = 0 at once. A
@@ -428,7 +437,7 @@ static int lu_substitute(int32_t n, hlc_real *b, hlc_real *c, int basic) {
   }
   if (status == 0) {
     for (int32_t k = n - 1; k >= 0; k--) {
-      b[k] = u_row(&v, n, k, b, b[k]) / v.LU[(size_t)k * (size_t)n + (size_t)k];
+      b[k] = u_row(&v, n, k, b, b[k]) * v.LU[(size_t)k * (size_t)n + (size_t)k];
       if (!isfinite(b[k])) return k + 1;
     }
     return 0;
@@ -444,7 +453,9 @@ static int lu_substitute(int32_t n, hlc_real *b, hlc_real *c, int basic) {
       z[k] = 0.0;
       continue;
     }
-    z[k] = u_row(&v, n, k, z, b[k]) / v.LU[(size_t)k * (size_t)n + (size_t)k];
+    /* after a non-finite z, skipped zeros times it are NaN in dense_solve: full rows */
+    hlc_real sum = rc ? u_row_dense(v.LU, n, k, z, b[k]) : u_row(&v, n, k, z, b[k]);
+    z[k] = sum * v.LU[(size_t)k * (size_t)n + (size_t)k];
     if (!isfinite(z[k])) rc = k + 1;
   }
   if (!basic) project_out(n, n - rank, v.A, z);

@@ -185,6 +185,30 @@ static int jac_values(sim *s, sunrealtype t, N_Vector y, N_Vector fy, hlc_real *
   return 0;
 }
 
+#ifdef HLC_HAVE_KLU
+/* KLU after a restart: SUNLinSolInitialize makes the next setup analyse the pattern afresh,
+ * although it never changes. Keep the symbolic analysis (the fill-reducing order and the block
+ * triangular form depend on the pattern only: a new analysis gives the same) and factor with
+ * fresh pivots. (Keeping the pivots too, a refactorization, made Newton fail at the drive's
+ * stop: 7073580, removed.) Otherwise SUNDIALS' own setup. */
+#if defined(SUNDIALS_INT64_T)
+typedef SuiteSparse_long klu_index; /* what sun_klu_* take for sunindextype */
+#else
+typedef int klu_index;
+#endif
+static int klu_setup_keep_symbolic(SUNLinearSolver S, SUNMatrix A) {
+  SUNLinearSolverContent_KLU c = (SUNLinearSolverContent_KLU)S->content;
+  if (!(c->first_factorize && c->symbolic)) return SUNLinSolSetup_KLU(S, A);
+  if (c->numeric) sun_klu_free_numeric(&c->numeric, &c->common);
+  c->numeric = sun_klu_factor((klu_index *)SUNSparseMatrix_IndexPointers(A),
+                              (klu_index *)SUNSparseMatrix_IndexValues(A),
+                              SUNSparseMatrix_Data(A), c->symbolic, &c->common);
+  if (!c->numeric) return c->last_flag = SUNLS_PACKAGE_FAIL_UNREC;
+  c->first_factorize = 0;
+  return c->last_flag = 0;
+}
+#endif
+
 static int jac_sparse(sunrealtype t, N_Vector y, N_Vector fy, SUNMatrix J, void *ud,
                       N_Vector t1, N_Vector t2, N_Vector t3) {
   (void)t1; (void)t2; (void)t3;
@@ -623,11 +647,9 @@ static int sim_setup_solver(sim *s, const hlc_sim_options *opt) {
     s->A = SUNSparseMatrix(s->n, s->n, s->nnz, CSC_MAT, s->ctx);
     if (!s->A) return -1;
     load_pattern(s, s->A);
-    /* CVodeReInit (every event) makes KLU analyse and factor afresh. Keeping its symbolic
-     * analysis and pivot order across restarts (7073580) saved 6 % of the aircraft's first
-     * second, but the refactorization with stale pivots made the Newton iteration fail at the
-     * drive's stop (extension at -20 degC, single hydraulic system): removed. */
     s->LS = SUNLinSol_KLU(s->y, s->A, s->ctx);
+    if (!s->LS) return -1;
+    s->LS->ops->setup = klu_setup_keep_symbolic;
     st->linear_solver = "klu";
     if (!m->jacobian) {
       s->ytmp = N_VNew_Serial(s->n, s->ctx);

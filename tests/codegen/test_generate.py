@@ -178,7 +178,7 @@ def test_initialization_gets_files_of_its_own_compiled_at_O0():
     cold = [n for n, t in files.items() if file_cflags(t) == ("-O0",)]
     assert cold and len(cold) < len(files)
     for name, text in files.items():
-        kinds = {re.match(r"hlcg_([a-z]+)_", f).group(1) for f in functions(text)}
+        kinds = {re.match(r"hlcg_([a-z]+)\d*_", f).group(1) for f in functions(text)}
         assert (name in cold) == (kinds == {"init"}), (name, kinds)
         assert (COLD_MARKER in text) == (name in cold)
     single = generate(plans.chain(3))

@@ -8,7 +8,9 @@ import symengine as se
 
 import handplans as plans
 from hlc.api import _ffi
-from hlc.codegen.jacobian import color_columns
+from hlc.codegen.context import CodegenOptions
+from hlc.codegen.jacobian import color_columns, segment_tangent
+from hlc.ir.plan import Assign
 from hlc.ir.plan import SparsityPattern
 
 pytestmark = pytest.mark.sundials
@@ -44,6 +46,12 @@ def jacobians(model, x0: np.ndarray, t: float = 0.3):
         buf = _ffi.new("double[]", size)
         assert jac(d, t, _ffi.new("double[]", list(x0)), _ffi.new("double[]", list(f0)),
                    buf) == 0
+        first = [buf[k] for k in range(size)]
+        # again: the segments that ran for the last group of the first evaluation left their
+        # cells set, and the first groups of this one must not see them
+        assert jac(d, t, _ffi.new("double[]", list(x0)), _ffi.new("double[]", list(f0)),
+                   buf) == 0
+        assert [buf[k] for k in range(size)] == first
         J = np.zeros((n, n))
         if sparse:
             for j in range(n):
@@ -63,8 +71,11 @@ def jacobians(model, x0: np.ndarray, t: float = 0.3):
     (plans.piecewise, [0.35]),
     (lambda: plans.chain(20), None),
 ], ids=["oscillator", "linear", "nonlinear", "piecewise", "chain-sparse"])
-def test_forward_jacobian_matches_differences(compile_model, make, x0):
-    model = compile_model(make())
+@pytest.mark.parametrize("segment_ops", [100, 1], ids=["segments", "block-by-block"])
+def test_forward_jacobian_matches_differences(compile_model, make, x0, segment_ops):
+    """Block by block, most tangent segments are skipped for most groups and read cells of
+    skipped ones: the zeroing of hlc_jacobian_forward is what keeps those entries right."""
+    model = compile_model(make(), options=CodegenOptions(tangent_segment_ops=segment_ops))
     n = model._model.n_states
     x = np.array(x0) if x0 is not None else np.linspace(-1e-4, 2e-4, n)
     J, fd = jacobians(model, x)
@@ -97,3 +108,19 @@ def test_nonsmooth_tangents():
         d = fm.tangent(expr, {"x": dx})
         value = 0.0 if d is None else float(d.xreplace({x: se.Float(at), dx: se.Integer(1)}))
         assert value == pytest.approx(slope), (expr, at)
+
+
+def test_tangent_segments_know_the_columns_they_read():
+    """Columns flow through tangent cells: c reads a (column 0) and b (column 1)."""
+    s0, s1, a, b = (se.Symbol(n) for n in ("s0", "s1", "a", "b"))
+    blocks = [Assign("a", 2 * s0), Assign("b", s1 * s1), Assign("c", a + b),
+              Assign("d", 3 * b)]
+    segments = segment_tangent(blocks, {"s0": 0, "s1": 1}, max_ops=1)
+    assert [(sg.cells, sorted(sg.columns)) for sg in segments] == [
+        (("a",), [0]), (("b",), [1]), (("c",), [0, 1]), (("d",), [1])]
+    # a block reading no seed (a nonlinear block's own Jacobian) runs for every group
+    free = segment_tangent([Assign("j", 2 * se.Symbol("x")), *blocks], {"s0": 0, "s1": 1}, 1)
+    assert (free[0].cells, sorted(free[0].columns)) == (("j",), [0, 1])
+    assert sorted(free[3].columns) == [0, 1]
+    whole = segment_tangent(blocks, {"s0": 0, "s1": 1}, max_ops=1000)
+    assert [(sg.cells, sorted(sg.columns)) for sg in whole] == [(("a", "b", "c", "d"), [0, 1])]
