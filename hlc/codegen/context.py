@@ -91,7 +91,7 @@ class ContextBuilder:
         self.lowerer = Lowerer(self.storage, max_stmts=options.max_function_stmts,
                                cse=options.cse)
         self.n_nls = 0
-        self.lu_caches: dict[tuple[Any, ...], int] = {}  # (matrix, mixed) -> its LU cache
+        self.lu_caches: dict[tuple[Any, ...], tuple[int, int, str]] = {}  # see _lu_cache
         self.event_constant: set[str] = set()  # names assigned from event-constant values
         self.callbacks: list[Function] = []  # equation-system callbacks and the tangent
         self.parts: list[Part] = []
@@ -171,24 +171,23 @@ class ContextBuilder:
         zero = [e == _ZERO for e in b.matrix]
         b_off = st.alloc(n)
         decl: list[str] = []
+        after: list[str] = []
         if n > 1 and not all(zero) and self._is_event_constant(b.matrix):
             # factored once per event, then substituted: only the structural nonzeros are
             # assembled and compared with the factored ones (hlc_dense_solve_cached)
             nonzeros = [k for k in range(n * n) if not zero[k]]
-            vals = st.alloc(len(nonzeros))
-            for q, k in enumerate(nonzeros):
-                seq.assign(st.w(vals + q), b.matrix[k])
-            key = (b.matrix, b.mixed)
-            if key not in self.lu_caches:  # shared by the rhs and its Jacobian tangent
-                self.lu_caches[key] = st.alloc(7 + 5 * n * n + 4 * n + len(nonzeros))  # HLC_LU_CACHE_WORK
+            cache, vals, fill = self._lu_cache(b, nonzeros)
             # a Jacobian tangent: most column groups leave a system's right-hand side 0
             flags = " | ".join(f for f, on in (("HLC_SOLVE_MIXED", b.mixed),
                                                ("HLC_SPLIT(e->d)", b.mixed),
                                                ("HLC_SOLVE_ZERO_RHS", seq.tangent)) if on)
-            pos = f"hlcg_pos{self.lu_caches[key]}"
-            decl.append(f"static const int32_t {pos}[] = {{{', '.join(map(str, nonzeros))}}};")
+            pos = f"hlcg_pos{cache}"
+            decl += [f"static const int32_t {pos}[] = {{{', '.join(map(str, nonzeros))}}};",
+                     f"const int cur = hlc_lu_current(e->d, w + {cache});",
+                     f"if (!cur && (rc = {fill}(e)) != 0) return rc;"]
             call = (f"hlc_dense_solve_cached({n}, {len(nonzeros)}, {pos}, w + {vals}, "
-                    f"w + {b_off}, {flags or '0'}, w + {self.lu_caches[key]})")
+                    f"w + {b_off}, {flags or '0'} | (cur ? HLC_SOLVE_CURRENT : 0), w + {cache})")
+            after.append(f"if (!cur) hlc_lu_stamp(e->d, w + {cache});")
         else:
             a_off = st.alloc(n * n)
             if any(zero):
@@ -207,10 +206,27 @@ class ContextBuilder:
                  "  return hlc_set_error(e->d, 1, \"singular linear system solving for %s at "
                  f"t = %.17g\", {c_string(self._label(b.targets))}, (double)e->t);"]
         if decl:  # a block of its own: the position table is local to it
-            solve = ["{", *decl, *solve, "}"]
-        seq.raw(*solve, uses=("w",))
+            solve = ["{", *decl, *solve, *after, "}"]
+        seq.raw(*solve, uses=("w", "rc") if decl else ("w",))
         for i, t in enumerate(b.targets):
             seq.assign(t, se.Symbol(st.w(b_off + i)))
+
+    def _lu_cache(self, b: LinearSystem, nonzeros: list[int]) -> tuple[int, int, str]:
+        """The LU cache of an event-constant matrix (shared by every system with that matrix:
+        the rhs, its Jacobian tangent, initialization), the cells of its structural nonzeros,
+        and the callback that assembles them (run only when the cache is not current)."""
+        key = (b.matrix, b.mixed)
+        if key not in self.lu_caches:
+            st, n = self.storage, len(b.targets)
+            cache = st.alloc(7 + 5 * n * n + 4 * n + len(nonzeros))  # HLC_LU_CACHE_WORK
+            vals = st.alloc(len(nonzeros))
+            fill = Sequence(f"luv{cache}")
+            for q, k in enumerate(nonzeros):
+                fill.assign(st.w(vals + q), b.matrix[k])
+            name = f"hlcg_luv{cache}"
+            self._callback(f"HLC_INTERNAL int {name}(hlc_eval *e)", [], self._lower(fill), "e")
+            self.lu_caches[key] = (cache, vals, name)
+        return self.lu_caches[key]
 
     def _is_event_constant(self, exprs: Any) -> bool:
         """True if `exprs` read only parameters, discrete values, relations, pre() and names

@@ -200,6 +200,9 @@ typedef struct hlc_data {
                                          the minimum-norm one (events.c, from a failed step of
                                          the event iteration until the next event) */
   long rel_changes;                   /* relation indicators changed by event_update */
+  int32_t frozen;                     /* 1 while the integrator runs between events: discrete
+                                         values, relations and parameters cannot change */
+  hlc_real epoch;                     /* counts the frozen stretches (hlc_lu_current) */
   hlc_real next_time_event;           /* written by next_time_event */
   int32_t *reinit_flag, *reinit_state;/* [n_reinits] pending reinits */
   hlc_real *reinit_value;
@@ -327,6 +330,7 @@ typedef struct hlc_sim_options {
 
 typedef struct hlc_sim_stats {
   long steps, rhs_evals, jac_evals, events, error_test_fails, nonlin_conv_fails;
+  long lin_setups, newton_iters; /* CVODE's linear-solver setups (factorizations), iterations */
   long state_events, time_events;
   long silent_events;       /* crossings after which nothing the solver sees changed */
   long event_passes;        /* evaluations of the model in event iterations (all events) */
@@ -498,11 +502,22 @@ int hlc_dense_solve_mixed(int32_t n, hlc_real *A, hlc_real *b, int flags);
  * differ) if the cached matrix is regular (or consistent), without comparing it: for Jacobian
  * tangents (most of which do not reach a given system), whose matrix the rhs evaluation just
  * before has solved with. */
-enum { HLC_SOLVE_MIXED = 1, HLC_SOLVE_ZERO_RHS = 2, HLC_SOLVE_BASIC = 4 };
+enum { HLC_SOLVE_MIXED = 1, HLC_SOLVE_ZERO_RHS = 2, HLC_SOLVE_BASIC = 4, HLC_SOLVE_CURRENT = 8 };
 /* The split of singular locked systems the instance uses now (hlc_data.singular_basic). */
 #define HLC_SPLIT(d) ((d)->singular_basic ? HLC_SOLVE_BASIC : 0)
 int hlc_dense_solve_cached(int32_t n, int32_t nnz, const int32_t *pos, const hlc_real *vals,
                            hlc_real *b, int flags, hlc_real *cache);
+
+/* Between events nothing an event-constant matrix depends on can change: once a cache has been
+ * checked in the current frozen stretch (hlc_lu_stamp after the solve), generated code neither
+ * assembles nor compares the matrix again and passes HLC_SOLVE_CURRENT, which skips the
+ * comparison (a fifth of the aircraft's model evaluations went into the assembly alone). */
+static inline int hlc_lu_current(const hlc_data *d, const hlc_real *cache) {
+  return d->frozen && cache[0] == 1.0 && cache[5] == d->epoch;
+}
+static inline void hlc_lu_stamp(const hlc_data *d, hlc_real *cache) {
+  cache[5] = d->frozen ? d->epoch : -1.0;
+}
 
 /* Callback of an equation system: out = F(z) (residuals) or out = dF/dz (row-major n x n) at
  * the iterate z, evaluated with the context e. Returns 0, or the model's error code. */

@@ -302,6 +302,11 @@ int main(int argc, char **argv) {
            m->name, rc == HLC_OK ? "done" : "FAILED", st.t_end, st.steps, st.rhs_evals,
            st.jac_evals, st.events, st.state_events, st.time_events, st.output_rows,
            st.linear_solver, st.wall_seconds, out);
+  if (verbose && !quiet)
+    printf("hlc: %s: solver: %ld Newton iterations, %ld linear-solver setups, %ld error-test "
+           "failures, %ld convergence failures; %ld event-iteration passes, %ld silent events\n",
+           m->name, st.newton_iters, st.lin_setups, st.error_test_fails, st.nonlin_conv_fails,
+           st.event_passes, st.silent_events);
   hlc_data_free(d);
   return rc;
 }

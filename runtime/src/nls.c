@@ -218,7 +218,8 @@ int hlc_dense_solve_mixed(int32_t n, hlc_real *A, hlc_real *b, int flags) {
 /* ------------------------------------------------------------------------------------------ */
 
 /* Cache layout (HLC_LU_CACHE_WORK(n, nnz) doubles of d->work, zero-initialised = empty):
- *   [0] 1 once filled   [1] status   [2] rank   [3] amax   [4] 1 if LU is finite   [5] spare
+ *   [0] 1 once filled   [1] status   [2] rank   [3] amax   [4] 1 if LU is finite
+ *   [5] the epoch it was last checked in (hlc_lu_stamp)
  *   doubles: A (the dense matrix it was factored from; after a deficient factorization the
  *   orthonormal null-space basis), LU (the eliminated matrix with the multipliers
  *   below the diagonal and the reciprocals of U's diagonal on it), piv[n] (the row swapped with k at step k), perm[n] (the column order),
@@ -404,7 +405,8 @@ int hlc_dense_solve_cached(int32_t n, int32_t nnz, const int32_t *pos, const hlc
                            hlc_real *b, int flags, hlc_real *c) {
   hlc_real *kept = c + HLC_LU_CACHE_WORK(n, 0); /* the values it was factored from */
   if (zero_rhs_shortcut(n, b, flags, c)) return 0;
-  if (c[0] != 1.0 || memcmp(kept, vals, sizeof(hlc_real) * (size_t)nnz) != 0) {
+  if (!(flags & HLC_SOLVE_CURRENT) &&
+      (c[0] != 1.0 || memcmp(kept, vals, sizeof(hlc_real) * (size_t)nnz) != 0)) {
     hlc_real *A = c + LU_HEAD;
     memset(A, 0, sizeof(hlc_real) * (size_t)n * (size_t)n);
     for (int32_t q = 0; q < nnz; q++) A[pos[q]] = vals[q];

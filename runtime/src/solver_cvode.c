@@ -377,6 +377,8 @@ static void add_counters(void *mem, hlc_sim_stats *st) {
   if (CVodeGetNumJacEvals(mem, &v) == CV_SUCCESS) st->jac_evals += v;
   if (CVodeGetNumErrTestFails(mem, &v) == CV_SUCCESS) st->error_test_fails += v;
   if (CVodeGetNumNonlinSolvConvFails(mem, &v) == CV_SUCCESS) st->nonlin_conv_fails += v;
+  if (CVodeGetNumLinSolvSetups(mem, &v) == CV_SUCCESS) st->lin_setups += v;
+  if (CVodeGetNumNonlinSolvIters(mem, &v) == CV_SUCCESS) st->newton_iters += v;
 }
 
 /* Hybrid models: remember the values at an event's left limit. */
@@ -711,7 +713,12 @@ static int sim_step_to(sim *s, hlc_real tout) {
     d->message[0] = '\0';
     s->sun_msg[0] = '\0';
     f = CVodeSetStopTime(mem, s->t_event < s->run.stop_time ? s->t_event : s->run.stop_time);
-    if (f == CV_SUCCESS) f = CVode(mem, tout, s->y, &t, CV_NORMAL);
+    if (f == CV_SUCCESS) {
+      d->frozen = 1; /* between events: cached linear systems need no checks (hlc_lu_current) */
+      d->epoch += 1;
+      f = CVode(mem, tout, s->y, &t, CV_NORMAL);
+      d->frozen = 0;
+    }
     if (f < 0) {
       sunrealtype tcur = t;
       CVodeGetCurrentTime(mem, &tcur);

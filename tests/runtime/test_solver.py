@@ -168,6 +168,12 @@ def test_auto_takes_the_band_solver_for_a_narrow_sparse_model(builder, tmp_path)
     assert summary(proc)["linsol"] == "band"
     # chain.c numbers the states along the chain: its own order is the narrowest
     assert "bandwidths 3 (lower), 2 (upper) for 200 states in the model's order" in proc.stderr
+    # -v adds CVODE's own counters: at least one Newton iteration per step, a setup per Jacobian
+    m = re.search(r"solver: (\d+) Newton iterations, (\d+) linear-solver setups, (\d+) "
+                  r"error-test failures, (\d+) convergence failures", proc.stdout)
+    assert m, proc.stdout
+    iters, setups = int(m.group(1)), int(m.group(2))
+    assert iters >= int(summary(proc)["steps"]) and setups >= int(summary(proc)["jac"]) > 0
     dense = run_exe(builder.model_exe("first"), "-o", "f.csv", cwd=tmp_path)
     assert summary(dense)["linsol"] == "dense"  # a dense descriptor keeps the dense solver
 

@@ -3,7 +3,8 @@
  * sparse systems (regular, rank-deficient consistent and inconsistent, singular), several
  * right-hand sides per matrix, the matrix sometimes unchanged and sometimes changed between
  * calls. The results must be bit-identical (even the sign of a zero) and the return codes
- * equal; with HLC_SOLVE_ZERO_RHS after a solve with the same matrix, equal as values.
+ * equal; with HLC_SOLVE_ZERO_RHS after a solve with the same matrix, equal as values; with
+ * HLC_SOLVE_CURRENT the same as the solve before it, whatever the values passed.
  * Prints "ok <cases>" or the first mismatches, exits 1 on any. */
 #include <stdio.h>
 #include <stdlib.h>
@@ -74,6 +75,13 @@ int main(void) {
         for (int i = 0; i < n && r1 == 0; i++)
           if (f & HLC_SOLVE_ZERO_RHS ? !(b2[i] == b3[i]) : memcmp(&b2[i], &b3[i], sizeof b[i]))
             differ = 1;
+        /* HLC_SOLVE_CURRENT (the matrix checked earlier between the same events): the values
+         * are not even read -- garbage gives the same bits */
+        hlc_real junk[NMAX * NMAX], b4[NMAX];
+        for (int q = 0; q < nnz; q++) junk[q] = (hlc_real)rnd(100) - 50.5;
+        memcpy(b4, b, sizeof b);
+        int r4 = hlc_dense_solve_cached(n, nnz, pos, junk, b4, f | HLC_SOLVE_CURRENT, cache);
+        if (r4 != r2 || (r2 == 0 && memcmp(b3, b4, sizeof(hlc_real) * (size_t)n))) differ = 1;
         cases++;
         if (r1 != r2 || differ) {
           if (++bad <= 5)
