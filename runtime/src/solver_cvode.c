@@ -652,6 +652,10 @@ static int sim_setup_solver(sim *s, const hlc_sim_options *opt) {
     s->LS = SUNLinSol_KLU(s->y, s->A, s->ctx);
     if (!s->LS) return -1;
     s->LS->ops->setup = klu_setup_keep_symbolic;
+    /* AMD, not SUNDIALS' default COLAMD: the aircraft's iteration matrix (326 states, 8,222
+     * nonzeros) gets 9.7k instead of 13.5k nonzeros in L + U, refactorization 90 instead of
+     * 110 us, a solve 8.5 instead of 10.6 us (bench/README.md) */
+    if (SUNLinSol_KLUSetOrdering(s->LS, 0) != 0) return -1;
     st->linear_solver = "klu";
     if (!m->jacobian) {
       s->ytmp = N_VNew_Serial(s->n, s->ctx);
