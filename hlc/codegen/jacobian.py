@@ -20,7 +20,7 @@ whole Jacobian (runtime: `hlc_jacobian_forward`).
 A group seeds only a few columns, and in a transmission most of the model does not depend on
 them: `segment_tangent` cuts the tangent blocks into short runs that know which columns they
 read (transitively), so that each group runs only the segments it reaches (the LRX-350
-aircraft: about 30 % of the tangent code per group; bench/README.md).
+aircraft: a Jacobian costs ~25 tangent passes instead of 134; bench/README.md).
 """
 
 from __future__ import annotations
