@@ -21,7 +21,7 @@ int hlc_jacobian_forward(hlc_eval *e, const hlc_model *m, const hlc_jac_groups *
   memset(seed, 0, sizeof(hlc_real) * (size_t)n);
   for (int32_t g = 0; g < groups->n_groups; g++) {
     const int32_t a = groups->start[g], b = groups->start[g + 1];
-    const uint64_t *active = groups->active + (size_t)g * words;
+    const uint64_t *active = ns > 0 ? groups->active + (size_t)g * words : NULL;
     for (int32_t k = a; k < b; k++) seed[groups->cols[k]] = 1.0;
     int rc = 0;
     for (int32_t s = 0; s < ns && rc == 0; s++) {
