@@ -20,7 +20,8 @@ import symengine as se
 from hlc import __version__
 from hlc.codegen.errors import CodegenError
 from hlc.codegen.events import HybridCode, register_storage
-from hlc.codegen.jacobian import ForwardMode, TangentSegment, color_columns, segment_tangent
+from hlc.codegen.jacobian import (ForwardMode, TangentSegment, color_columns, fit_segments,
+                                  segment_tangent)
 from hlc.codegen.literals import c_comment, c_double, c_int, c_string, c_string_or_null
 from hlc.codegen.lower import Lowerer, Part, Sequence, Storage
 from hlc.ir.plan import (DERIVATIVE, DISCRETE, PARAM, REAL, STATE, TIME, Assign, Block,
@@ -42,12 +43,14 @@ class CodegenOptions:
     jacobian: bool = True          # forward-mode analytic Jacobian (else runtime FD)
     sparse_from_states: int = 32   # KLU from this many states up (toolchain.md §2)
     tangent_segment_ops: int = 100  # operations per Jacobian tangent segment (jacobian.py)
+    tangent_max_share: float = 0.5  # segments only if a group runs at most this share of them
 
     def banner(self) -> str:
         return (f"functions <= {self.max_function_stmts} statements, files <= "
                 f"{self.max_file_stmts}, cse {'on' if self.cse else 'off'}, jacobian "
                 f"{'forward-mode' if self.jacobian else 'finite differences'} (tangent "
-                f"segments of {self.tangent_segment_ops} operations)")
+                f"segments of {self.tangent_segment_ops} operations where a group runs at most "
+                f"{self.tangent_max_share:g} of them)")
 
 
 @dataclass
@@ -72,6 +75,10 @@ class FileContext:
         return bool(self.parts) and all(q.cold for q in self.parts)
 
 
+# Matrices with at most this many structural nonzeros are assembled inline where they are
+# solved (when their LU cache is not current); larger ones by a callback shared by all sites.
+INLINE_ASSEMBLY = 16
+
 # The first line of a file of run-once code (initialization); hlc.codegen.build compiles such
 # files at -O0: 1.5-2x faster to compile, and code that runs once gains nothing from -O1.
 COLD_MARKER = "/* hlc: run-once code (initialization), compiled at -O0 */"
@@ -91,7 +98,7 @@ class ContextBuilder:
         self.lowerer = Lowerer(self.storage, max_stmts=options.max_function_stmts,
                                cse=options.cse)
         self.n_nls = 0
-        self.lu_caches: dict[tuple[Any, ...], tuple[int, int, str]] = {}  # see _lu_cache
+        self.lu_caches: dict[tuple[Any, ...], Any] = {}  # (matrix, mixed) -> see _lu_cache
         self.event_constant: set[str] = set()  # names assigned from event-constant values
         self.callbacks: list[Function] = []  # equation-system callbacks and the tangent
         self.parts: list[Part] = []
@@ -172,19 +179,19 @@ class ContextBuilder:
         b_off = st.alloc(n)
         decl: list[str] = []
         after: list[str] = []
+        uses: tuple[str, ...] = ()
         if n > 1 and not all(zero) and self._is_event_constant(b.matrix):
             # factored once per event, then substituted: only the structural nonzeros are
             # assembled and compared with the factored ones (hlc_dense_solve_cached)
             nonzeros = [k for k in range(n * n) if not zero[k]]
-            cache, vals, fill = self._lu_cache(b, nonzeros)
+            cache, vals, fill, uses = self._lu_cache(b, nonzeros)
             # a Jacobian tangent: most column groups leave a system's right-hand side 0
             flags = " | ".join(f for f, on in (("HLC_SOLVE_MIXED", b.mixed),
                                                ("HLC_SPLIT(e->d)", b.mixed),
                                                ("HLC_SOLVE_ZERO_RHS", seq.tangent)) if on)
             pos = f"hlcg_pos{cache}"
             decl += [f"static const int32_t {pos}[] = {{{', '.join(map(str, nonzeros))}}};",
-                     f"const int cur = hlc_lu_current(e->d, w + {cache});",
-                     f"if (!cur && (rc = {fill}(e)) != 0) return rc;"]
+                     f"const int cur = hlc_lu_current(e->d, w + {cache});", *fill]
             call = (f"hlc_dense_solve_cached({n}, {len(nonzeros)}, {pos}, w + {vals}, "
                     f"w + {b_off}, {flags or '0'} | (cur ? HLC_SOLVE_CURRENT : 0), w + {cache})")
             after.append(f"if (!cur) hlc_lu_stamp(e->d, w + {cache});")
@@ -207,26 +214,48 @@ class ContextBuilder:
                  f"t = %.17g\", {c_string(self._label(b.targets))}, (double)e->t);"]
         if decl:  # a block of its own: the position table is local to it
             solve = ["{", *decl, *solve, *after, "}"]
-        seq.raw(*solve, uses=("w", "rc") if decl else ("w",))
+        seq.raw(*solve, uses=("w", *uses) if decl else ("w",))
         for i, t in enumerate(b.targets):
             seq.assign(t, se.Symbol(st.w(b_off + i)))
 
-    def _lu_cache(self, b: LinearSystem, nonzeros: list[int]) -> tuple[int, int, str]:
+    def _lu_cache(self, b: LinearSystem,
+                  nonzeros: list[int]) -> tuple[int, int, list[str], tuple[str, ...]]:
         """The LU cache of an event-constant matrix (shared by every system with that matrix:
         the rhs, its Jacobian tangent, initialization), the cells of its structural nonzeros,
-        and the callback that assembles them (run only when the cache is not current)."""
+        and the C lines that assemble them when the cache is not current (`cur`) with the
+        locals they use: inline for a few nonzeros, else a call of a shared callback."""
         key = (b.matrix, b.mixed)
         if key not in self.lu_caches:
             st, n = self.storage, len(b.targets)
             cache = st.alloc(7 + 5 * n * n + 4 * n + len(nonzeros))  # HLC_LU_CACHE_WORK
             vals = st.alloc(len(nonzeros))
-            fill = Sequence(f"luv{cache}")
-            for q, k in enumerate(nonzeros):
-                fill.assign(st.w(vals + q), b.matrix[k])
-            name = f"hlcg_luv{cache}"
-            self._callback(f"HLC_INTERNAL int {name}(hlc_eval *e)", [], self._lower(fill), "e")
-            self.lu_caches[key] = (cache, vals, name)
+            cells = [(st.w(vals + q), b.matrix[k]) for q, k in enumerate(nonzeros)]
+            if len(cells) <= INLINE_ASSEMBLY:
+                lines, uses = self._print_assignments(cells)
+                fill = ["if (!cur) {", *(f"  {line}" for line in lines), "}"]
+            else:
+                seq = Sequence(f"luv{cache}")
+                for target, expr in cells:
+                    seq.assign(target, expr)
+                parts = self._lower(seq)
+                name = parts[0].name
+                if len(parts) > 1:
+                    name = f"hlcg_luv{cache}"
+                    self._callback(f"HLC_INTERNAL int {name}(hlc_eval *e)", [], parts, "e")
+                fill, uses = [f"if (!cur && (rc = {name}(e)) != 0) return rc;"], ("rc",)
+            self.lu_caches[key] = (cache, vals, fill, uses)
         return self.lu_caches[key]
+
+    def _print_assignments(self, cells: list[tuple[str, Any]]) -> tuple[list[str], tuple[str, ...]]:
+        """`target = expr;` lines printed here (no CSE), and the locals they use."""
+        pr = self.lowerer.printer
+        saved = pr.used, pr.overlay
+        pr.used, pr.overlay = set(), {}
+        try:
+            lines = [f"{self.storage.access[t][0]} = {pr.doprint(e)};" for t, e in cells]
+            return lines, tuple(sorted(pr.used))
+        finally:
+            pr.used, pr.overlay = saved
 
     def _is_event_constant(self, exprs: Any) -> bool:
         """True if `exprs` read only parameters, discrete values, relations, pre() and names
@@ -326,11 +355,13 @@ class ContextBuilder:
         xd, seed, dxd = st.alloc(n), st.alloc(n), st.alloc(n)
         seeds = {s.name: se.Symbol(st.w(seed + s.index)) for s in self.states}
         outputs = {s.name: st.w(dxd + s.index) for s in self.ders}
+        groups = color_columns(self.plan.jacobian_pattern, n)
         try:
             blocks = ForwardMode(st, seeds, outputs).run(self.plan.ode_blocks)
-            segments = segment_tangent(blocks, {st.w(seed + s.index): s.index
-                                                for s in self.states},
-                                       self.opt.tangent_segment_ops)
+            segments = fit_segments(
+                segment_tangent(blocks, {st.w(seed + s.index): s.index for s in self.states},
+                                self.opt.tangent_segment_ops),
+                groups, self.opt.tangent_max_share)
             segment_parts = []
             for k, sgm in enumerate(segments):
                 seq = Sequence(f"tan{k}", tangent=True)
@@ -341,7 +372,6 @@ class ContextBuilder:
             return None
         for parts in segment_parts:
             self.parts.extend(parts)
-        groups = color_columns(self.plan.jacobian_pattern, n)
         self.jacobian_note = (f"forward mode, {len(groups)} column groups, "
                               f"{len(segments)} tangent segments")
         return {"xd": xd, "seed": seed, "dxd": dxd, "ran": st.alloc(len(segments)),

@@ -231,6 +231,7 @@ class TangentSegment:
     blocks: tuple[Block, ...]
     columns: frozenset[int]
     cells: tuple[str, ...]
+    ops: int  # symengine operations of the blocks' expressions (their cost)
 
 
 def _reads_writes(b: Block) -> tuple[list[Expr], tuple[str, ...]]:
@@ -255,7 +256,8 @@ def segment_tangent(blocks: Sequence[Block], seed_column: Mapping[str, int],
 
     def close() -> None:
         if run:
-            segments.append(TangentSegment(tuple(run), frozenset(run_columns), tuple(run_cells)))
+            segments.append(TangentSegment(tuple(run), frozenset(run_columns), tuple(run_cells),
+                                           run_ops))
 
     for b in blocks:
         exprs, targets = _reads_writes(b)
@@ -276,3 +278,34 @@ def segment_tangent(blocks: Sequence[Block], seed_column: Mapping[str, int],
         run_ops += ops
     close()
     return segments
+
+
+def _join(a: TangentSegment, b: TangentSegment) -> TangentSegment:
+    return TangentSegment(a.blocks + b.blocks, a.columns | b.columns, a.cells + b.cells,
+                          a.ops + b.ops)
+
+
+def fit_segments(segments: list[TangentSegment], groups: list[list[int]],
+                 max_share: float) -> list[TangentSegment]:
+    """Segments for these column groups: consecutive ones that the same groups reach are
+    joined (they run together anyway), and if an average group would still run more than
+    `max_share` of the tangent's operations, all of them are (segments would cost more C
+    functions than they save: a chain, whose few groups each reach much of it)."""
+    if not segments:
+        return segments
+    group_of = {j: g for g, cols in enumerate(groups) for j in cols}
+    masks = [frozenset(group_of[j] for j in sg.columns) for sg in segments]
+    total = sum(sg.ops for sg in segments) or 1
+    share = sum(sg.ops * len(m) for sg, m in zip(segments, masks)) / (total * len(groups))
+    if share > max_share:
+        whole = segments[0]
+        for sg in segments[1:]:
+            whole = _join(whole, sg)
+        return [whole]
+    joined = [segments[0]]
+    for sg, mask, last in zip(segments[1:], masks[1:], masks):
+        if mask == last:
+            joined[-1] = _join(joined[-1], sg)
+        else:
+            joined.append(sg)
+    return joined

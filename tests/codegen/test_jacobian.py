@@ -9,7 +9,7 @@ import symengine as se
 import handplans as plans
 from hlc.api import _ffi
 from hlc.codegen.context import CodegenOptions
-from hlc.codegen.jacobian import color_columns, segment_tangent
+from hlc.codegen.jacobian import color_columns, fit_segments, segment_tangent
 from hlc.ir.plan import Assign
 from hlc.ir.plan import SparsityPattern
 
@@ -75,7 +75,8 @@ def jacobians(model, x0: np.ndarray, t: float = 0.3):
 def test_forward_jacobian_matches_differences(compile_model, make, x0, segment_ops):
     """Block by block, most tangent segments are skipped for most groups and read cells of
     skipped ones: the zeroing of hlc_jacobian_forward is what keeps those entries right."""
-    model = compile_model(make(), options=CodegenOptions(tangent_segment_ops=segment_ops))
+    model = compile_model(make(), options=CodegenOptions(tangent_segment_ops=segment_ops,
+                                                         tangent_max_share=1.0))
     n = model._model.n_states
     x = np.array(x0) if x0 is not None else np.linspace(-1e-4, 2e-4, n)
     J, fd = jacobians(model, x)
@@ -124,3 +125,21 @@ def test_tangent_segments_know_the_columns_they_read():
     assert sorted(free[3].columns) == [0, 1]
     whole = segment_tangent(blocks, {"s0": 0, "s1": 1}, max_ops=1000)
     assert [(sg.cells, sorted(sg.columns)) for sg in whole] == [(("a", "b", "c", "d"), [0, 1])]
+
+
+def test_segments_are_joined_where_the_same_groups_reach_them_or_all_when_they_save_little():
+    s0, s1, s2 = (se.Symbol(n) for n in ("s0", "s1", "s2"))
+    blocks = [Assign("a", 2 * s0), Assign("b", 3 * s0), Assign("c", s1 + s2), Assign("d", s2)]
+    segments = segment_tangent(blocks, {"s0": 0, "s1": 1, "s2": 2}, max_ops=1)
+    groups = [[0], [1], [2]]
+    # a and b: group 0 only -> one segment; c (groups 1, 2) and d (group 2) stay apart
+    fitted = fit_segments(segments, groups, max_share=1.0)
+    assert [sg.cells for sg in fitted] == [("a", "b"), ("c",), ("d",)]
+    assert sum(sg.ops for sg in fitted) == sum(sg.ops for sg in segments)
+    # the share of the operations an average group runs (c is reached by two groups): above
+    # max_share everything becomes one segment
+    share = sum(sg.ops * n for sg, n in zip(segments, (1, 1, 2, 1))) / (3 * sum(
+        sg.ops for sg in segments))
+    whole = fit_segments(segments, groups, max_share=share - 1e-9)
+    assert len(whole) == 1 and whole[0].cells == ("a", "b", "c", "d")
+    assert fit_segments(segments, groups, max_share=share + 1e-9) == fitted
