@@ -54,7 +54,7 @@
 #include <math.h>   /* generated code includes only this header and uses libm */
 #include <stdio.h>
 
-#define HLC_RT_ABI 2
+#define HLC_RT_ABI 3
 
 #ifdef __cplusplus
 extern "C" {
