@@ -280,9 +280,11 @@ def segment_tangent(blocks: Sequence[Block], seed_column: Mapping[str, int],
     return segments
 
 
-def _join(a: TangentSegment, b: TangentSegment) -> TangentSegment:
-    return TangentSegment(a.blocks + b.blocks, a.columns | b.columns, a.cells + b.cells,
-                          a.ops + b.ops)
+def _joined(segments: list[TangentSegment]) -> TangentSegment:
+    return TangentSegment(tuple(b for sg in segments for b in sg.blocks),
+                          frozenset().union(*(sg.columns for sg in segments)),
+                          tuple(c for sg in segments for c in sg.cells),
+                          sum(sg.ops for sg in segments))
 
 
 def fit_segments(segments: list[TangentSegment], groups: list[list[int]],
@@ -298,14 +300,11 @@ def fit_segments(segments: list[TangentSegment], groups: list[list[int]],
     total = sum(sg.ops for sg in segments) or 1
     share = sum(sg.ops * len(m) for sg, m in zip(segments, masks)) / (total * len(groups))
     if share > max_share:
-        whole = segments[0]
-        for sg in segments[1:]:
-            whole = _join(whole, sg)
-        return [whole]
-    joined = [segments[0]]
+        return [_joined(segments)]
+    runs: list[list[TangentSegment]] = [[segments[0]]]
     for sg, mask, last in zip(segments[1:], masks[1:], masks):
         if mask == last:
-            joined[-1] = _join(joined[-1], sg)
+            runs[-1].append(sg)
         else:
-            joined.append(sg)
-    return joined
+            runs.append([sg])
+    return [run[0] if len(run) == 1 else _joined(run) for run in runs]
