@@ -581,7 +581,8 @@ class ContextBuilder:
             cells += [str(self.storage.work_index(c)) for c in sgm.cells]
             cell_start.append(len(cells))
         table = self._table
-        return [str(len(groups)), table("jac_group_start", "int32_t", _rows([str(v) for v in start_ix], 16)),
+        return [str(len(groups)),
+                table("jac_group_start", "int32_t", _rows([str(v) for v in start_ix], 16)),
                 table("jac_group_cols", "int32_t", _rows([str(c) for g in groups for c in g], 16)),
                 str(len(segments)), table("jac_segments", "hlc_part_fn", _rows(functions, 4)),
                 table("jac_active", "uint64_t", _rows(active, 4)),

@@ -221,9 +221,9 @@ int hlc_dense_solve_mixed(int32_t n, hlc_real *A, hlc_real *b, int flags) {
  *   [0] 1 once filled   [1] status   [2] rank   [3] amax   [4] 1 if LU is finite
  *   [5] the epoch it was last checked in (hlc_lu_stamp)
  *   doubles: A (the dense matrix it was factored from; after a deficient factorization the
- *   orthonormal null-space basis), LU (the eliminated matrix with the multipliers
- *   below the diagonal and the reciprocals of U's diagonal on it), piv[n] (the row swapped with k at step k), perm[n] (the column order),
- *   z[n] (scratch), lval[n*n], uval[n*n];
+ *   orthonormal null-space basis), LU (the eliminated matrix with the multipliers below the
+ *   diagonal and the reciprocals of U's diagonal on it), piv[n] (the row swapped with k at
+ *   step k), perm[n] (the column order), z[n] (scratch), lval[n*n], uval[n*n];
  *   then int32: lptr[n+1], lidx[n*n], uptr[n+1], uidx[n*n]: the nonzero multipliers of each
  *   column of L and the nonzero entries right of the diagonal of each row of U;
  *   at HLC_LU_CACHE_WORK(n, 0): the nnz values A was scattered from (compared at each call).
@@ -378,10 +378,10 @@ static hlc_real u_row_dense(const hlc_real *LU, int32_t n, int32_t k, const hlc_
 }
 
 /* The same over the nonzeros of the row, for finite y. The skipped terms are zeros, which can
- * change only the sign of a zero sum: a sum that reaches 0 after a nonzero term is +0 and stays +0 whatever
- * zeros follow (x - x = +0, +0 - (+-0) = +0), and so does one that starts at +0; only one
- * starting at -0 is redone in full (-0 - (+0) = -0, but -0 - (-0) = +0). Redoing every zero
- * sum (before) cost most of the tangents' substitutions, whose solutions are mostly 0. */
+ * change only the sign of a zero sum: a sum that reaches 0 after a nonzero term is +0 and stays
+ * +0 whatever zeros follow (x - x = +0, +0 - (+-0) = +0), and so does one that starts at +0;
+ * only one starting at -0 is redone in full (-0 - (+0) = -0, but -0 - (-0) = +0). Redoing every
+ * zero sum (before) cost most of the tangents' substitutions, whose solutions are mostly 0. */
 static inline hlc_real u_row(const lu_view *v, int32_t n, int32_t k, const hlc_real *y,
                              hlc_real yk) {
   hlc_real s = yk;
