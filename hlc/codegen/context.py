@@ -176,11 +176,16 @@ class ContextBuilder:
             raise CodegenError(f"linear system for {b.targets}: matrix/rhs size mismatch")
         st = self.storage
         zero = [e == _ZERO for e in b.matrix]
+        cached = ((n > 1 or b.fallback is not None) and not all(zero)
+                  and self._is_event_constant(b.matrix))
+        if b.fallback is not None and not cached:
+            self._emit_linear(seq, b.fallback)  # the whole loop (its torn rest assigns again)
+            return
         b_off = st.alloc(n)
         decl: list[str] = []
         after: list[str] = []
         uses: tuple[str, ...] = ()
-        if n > 1 and not all(zero) and self._is_event_constant(b.matrix):
+        if cached:
             # factored once per event, then substituted: only the structural nonzeros are
             # assembled and compared with the factored ones (hlc_dense_solve_cached)
             nonzeros = [k for k in range(n * n) if not zero[k]]
@@ -188,7 +193,9 @@ class ContextBuilder:
             # a Jacobian tangent: most column groups leave a system's right-hand side 0
             flags = " | ".join(f for f, on in (("HLC_SOLVE_MIXED", b.mixed),
                                                ("HLC_SPLIT(e->d)", b.mixed),
-                                               ("HLC_SOLVE_ZERO_RHS", seq.tangent)) if on)
+                                               ("HLC_SOLVE_ZERO_RHS", seq.tangent),
+                                               ("HLC_SOLVE_REGULAR", b.fallback is not None))
+                             if on)
             pos = f"hlcg_pos{cache}"
             decl += [f"static const int32_t {pos}[] = {{{', '.join(map(str, nonzeros))}}};",
                      f"const int cur = hlc_lu_current(e->d, w + {cache});", *fill]
@@ -209,14 +216,34 @@ class ContextBuilder:
                 call = f"hlc_dense_solve({n}, w + {a_off}, w + {b_off})"
         for i, e in enumerate(b.rhs):
             seq.assign(st.w(b_off + i), e)
-        solve = [f"if ({call} != 0)",
-                 "  return hlc_set_error(e->d, 1, \"singular linear system solving for %s at "
-                 f"t = %.17g\", {c_string(self._label(b.targets))}, (double)e->t);"]
+        fail = ("return hlc_set_error(e->d, 1, \"singular linear system solving for %s at "
+                f"t = %.17g\", {c_string(self._label(b.targets))}, (double)e->t);")
+        solve = [f"if ({call} != 0)", f"  {fail}"]
+        if b.fallback is not None:  # not regular in this mode: the whole loop, which writes
+            whole = self._fallback(b, b_off, seq.tangent)  # its tears into b's cells
+            solve = [f"rc = {call};", *after,
+                     f"if (rc == HLC_SOLVE_IRREGULAR) {{ if ((rc = {whole}(e)) != 0) return rc; }}",
+                     f"else if (rc != 0) {fail}"]
+            after, uses = [], (*uses, "rc")
         if decl:  # a block of its own: the position table is local to it
             solve = ["{", *decl, *solve, *after, "}"]
         seq.raw(*solve, uses=("w", *uses) if decl else ("w",))
         for i, t in enumerate(b.targets):
             seq.assign(t, se.Symbol(st.w(b_off + i)))
+
+    def _fallback(self, b: LinearSystem, b_off: int, tangent: bool) -> str:
+        """The function that solves a torn system's whole loop (`b.fallback`) and leaves the
+        tears' values in b's solution cells at `b_off`."""
+        seq = Sequence(f"whole{b_off}", tangent=tangent)
+        self._emit_linear(seq, b.fallback)
+        for i, t in enumerate(b.targets):
+            seq.assign(self.storage.w(b_off + i), se.Symbol(t))
+        parts = self._lower(seq)
+        if len(parts) == 1:
+            return parts[0].name
+        name = f"hlcg_whole{b_off}"
+        self._callback(f"HLC_INTERNAL int {name}(hlc_eval *e)", [], parts, "e")
+        return name
 
     def _lu_cache(self, b: LinearSystem,
                   nonzeros: list[int]) -> tuple[int, int, list[str], tuple[str, ...]]:

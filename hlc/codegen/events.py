@@ -56,7 +56,7 @@ def _block_exprs(block: Any) -> list[Any]:
     if isinstance(block, P.Assign):
         return [block.expr]
     if isinstance(block, P.LinearSystem):
-        return [*block.matrix, *block.rhs]
+        return list(block.exprs())
     return [e for a in block.inner for e in _block_exprs(a)] + list(block.residuals)
 
 

@@ -71,6 +71,15 @@ class LinearSystem:
     matrix: tuple[Expr, ...]
     rhs: tuple[Expr, ...]
     mixed: bool = False  # the matrix depends on discrete values (a singular mode is solvable)
+    # A torn mixed loop (its other unknowns are assigned after it): the whole loop's system, in
+    # every unknown, solved instead whenever this matrix is not regular -- the minimum-norm split
+    # of a singular mode is over all the loop's unknowns, not the tears alone.
+    fallback: LinearSystem | None = None
+
+    def exprs(self) -> tuple[Expr, ...]:
+        """Every expression the block may evaluate (the fallback's included)."""
+        more = self.fallback.exprs() if self.fallback is not None else ()
+        return (*self.matrix, *self.rhs, *more)
 
 
 @dataclass(frozen=True, slots=True)

@@ -350,8 +350,11 @@ def _plan_block(b: "Any") -> str:
     if kind == "LinearSystem":
         n = len(b.targets)
         rows = [", ".join(str(b.matrix[i * n + j]) for j in range(n)) for i in range(n)]
-        return (f"  solve [{'; '.join(rows)}] * ({', '.join(b.targets)}) = "
+        text = (f"  solve [{'; '.join(rows)}] * ({', '.join(b.targets)}) = "
                 f"({', '.join(str(x) for x in b.rhs)})")
+        if b.fallback is not None:  # a torn mixed loop: the whole loop where this is singular
+            text += "\n    if not regular:" + _plan_block(b.fallback)[1:].replace("\n", "\n  ")
+        return text
     lines = [f"  newton on ({', '.join(b.tears)})  // {b.label}"]
     lines += [f"    {a.target} := {a.expr}" for a in b.inner]
     lines += [f"    0 = {r}" for r in b.residuals]

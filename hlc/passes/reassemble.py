@@ -27,6 +27,7 @@ from hlc.ir.structure import (NO_DIFF, AlgebraicLoop, AssignBlock, IndexReductio
 from hlc.passes.structural.consistency import StructuralSingularity
 from hlc.passes.structural.graph import ProblemBuilder
 from hlc.passes.structural.pipeline import analyze
+from hlc.passes.structural.tearing import GreedyTearing
 from hlc.passes.symbolic.calculus import (coefficient, diff, fold_piecewise, linear_system,
                                           solve_linear, time_derivative)
 from hlc.passes.symbolic.to_dae import TIME
@@ -298,8 +299,9 @@ def _loop(block: AlgebraicLoop, m: _Model) -> list[P.Block]:
 
 def _mixed(block: AlgebraicLoop, m: _Model, label: str) -> list[P.Block] | None:
     """A loop whose coefficients depend on discrete values (a stuck or sliding friction
-    element, DESIGN.md §4) is solved whole, without tearing: a tear that is a good pivot in one
-    mode can vanish in another, while LU with partial pivoting sees each mode's matrix."""
+    element, DESIGN.md §4) is solved by LU with partial pivoting, which sees each mode's matrix
+    (a tear that is a good pivot in one mode can vanish in another); it is torn only where the
+    pivot is a nonzero number (`_torn_mixed`)."""
     exprs = [m.exprs[e] for e in block.eqs]
     if all(e.free_symbols.isdisjoint(m.modes) for e in exprs):
         return None
@@ -323,11 +325,57 @@ def _mixed(block: AlgebraicLoop, m: _Model, label: str) -> list[P.Block] | None:
         order = sorted(range(n), key=lambda j: multiplier[j])
         unknowns = [unknowns[j] for j in order]
         matrix = [matrix[i * n + j] for i in range(n) for j in order]
-        return [P.LinearSystem(tuple(u.name for u in unknowns), tuple(matrix), tuple(rhs),
-                               mixed=True)]
+        whole = P.LinearSystem(tuple(u.name for u in unknowns), tuple(matrix), tuple(rhs),
+                               mixed=True)
+        return _torn_mixed(block, m, whole) or [whole]
     jacobian = tuple(diff(e, u) for e in exprs for u in unknowns)
     return [P.NonlinearSystem(tuple(u.name for u in unknowns), (), tuple(exprs), jacobian,
                               label)]
+
+
+def _torn_mixed(block: AlgebraicLoop, m: _Model, whole: P.LinearSystem) -> list[P.Block] | None:
+    """The mixed loop torn where that is safe in every mode and for every parameter value: only
+    through nonzero numeric coefficients (mostly the loop's `a = b` and `a = -b` rows), the
+    rest a small mixed system in the tears (the aircraft's joints: 13 unknowns -> 3) with
+    `whole` as its fallback for the modes where that is not regular. None if no equation can be
+    torn so, or the reduced matrix is not constant between events."""
+    incidence = _Incidence({}, {})
+    for e in block.eqs:
+        syms = m.exprs[e].free_symbols
+        found = tuple(v for v in block.vars if m.symbols[v] in syms)
+        incidence.eq_neighbors[e] = found
+        incidence.eq_solvable[e] = tuple(v for v in found
+                                         if _numeric_pivot(m.exprs[e], m.symbols[v]))
+    loop = GreedyTearing()(block.eqs, block.vars, incidence)  # type: ignore[arg-type]
+    if not loop.causal or not loop.tears:
+        return None
+    inner = [P.Assign(m.symbols[v].name, solve_linear(m.exprs[e], m.symbols[v]))
+             for e, v in loop.causal]
+    tears = [m.symbols[v] for v in loop.tears]
+    reduced = _in_tears(inner, [m.exprs[e] for e in loop.residuals])
+    lin = None if reduced is None else linear_system(reduced, tears)
+    if lin is None:
+        return None
+    matrix = [fold_piecewise(a) for a in lin[0]]
+    constant = m.modes | m.params
+    if any(not (a.free_symbols <= constant) for a in matrix):
+        return None
+    system = P.LinearSystem(tuple(t.name for t in tears), tuple(matrix), tuple(lin[1]),
+                            mixed=True, fallback=whole)
+    return [system, *inner]
+
+
+@dataclass
+class _Incidence:
+    """The part of a `StructuralProblem` that tearing reads, for one block's equations."""
+
+    eq_neighbors: dict[int, tuple[int, ...]]
+    eq_solvable: dict[int, tuple[int, ...]]
+
+
+def _numeric_pivot(expr: Any, var: Any) -> bool:
+    ab = coefficient(expr, var)
+    return ab is not None and ab[0].is_number and ab[0] != 0
 
 
 MAX_SUBSTITUTED_OPS = 400  # beyond this, a loop is iterated rather than solved symbolically
@@ -393,8 +441,7 @@ def _after_initialization(blocks: list[P.Block]) -> list[P.Block]:
         if isinstance(b, P.Assign):
             out.append(P.Assign(b.target, f(b.expr)))
         elif isinstance(b, P.LinearSystem):
-            out.append(dataclasses.replace(b, matrix=tuple(map(f, b.matrix)),
-                                           rhs=tuple(map(f, b.rhs))))
+            out.append(_map_linear(b, f))
         else:
             out.append(P.NonlinearSystem(
                 b.tears, tuple(P.Assign(a.target, f(a.expr)) for a in b.inner),
@@ -403,13 +450,19 @@ def _after_initialization(blocks: list[P.Block]) -> list[P.Block]:
     return out
 
 
+def _map_linear(b: P.LinearSystem, f: Any) -> P.LinearSystem:
+    fallback = None if b.fallback is None else _map_linear(b.fallback, f)
+    return dataclasses.replace(b, matrix=tuple(map(f, b.matrix)), rhs=tuple(map(f, b.rhs)),
+                               fallback=fallback)
+
+
 def _read(blocks: Iterable[Any]) -> set[Any]:
     out: set[Any] = set()
     for b in blocks:
         if isinstance(b, P.Assign):
             exprs = [b.expr]
         elif isinstance(b, P.LinearSystem):
-            exprs = [*b.matrix, *b.rhs]
+            exprs = b.exprs()
         else:
             exprs = [*b.residuals, *(a.expr for a in b.inner)]
         for e in exprs:
@@ -534,7 +587,7 @@ def _pattern(blocks: Iterable[P.Block], layout: _Layout) -> P.SparsityPattern:
         if isinstance(blk, P.Assign):
             deps[blk.target] = frozenset(of(blk.expr))
         else:
-            exprs = list(blk.matrix) + list(blk.rhs) if isinstance(blk, P.LinearSystem) else \
+            exprs = list(blk.exprs()) if isinstance(blk, P.LinearSystem) else \
                 list(blk.residuals) + [a.expr for a in blk.inner]
             targets = blk.targets if isinstance(blk, P.LinearSystem) else \
                 blk.tears + tuple(a.target for a in blk.inner)

@@ -502,7 +502,12 @@ int hlc_dense_solve_mixed(int32_t n, hlc_real *A, hlc_real *b, int flags);
  * differ) if the cached matrix is regular (or consistent), without comparing it: for Jacobian
  * tangents (most of which do not reach a given system), whose matrix the rhs evaluation just
  * before has solved with. */
-enum { HLC_SOLVE_MIXED = 1, HLC_SOLVE_ZERO_RHS = 2, HLC_SOLVE_BASIC = 4, HLC_SOLVE_CURRENT = 8 };
+enum { HLC_SOLVE_MIXED = 1, HLC_SOLVE_ZERO_RHS = 2, HLC_SOLVE_BASIC = 4, HLC_SOLVE_CURRENT = 8,
+       HLC_SOLVE_REGULAR = 16 };
+/* With HLC_SOLVE_REGULAR, a matrix that is not regular returns HLC_SOLVE_IRREGULAR (b untouched
+ * but for HLC_SOLVE_ZERO_RHS) instead of its minimum-norm or basic solution: a torn mixed system,
+ * whose caller then solves the whole loop (the split of a singular one is over all unknowns). */
+#define HLC_SOLVE_IRREGULAR (-1)
 /* The split of singular locked systems the instance uses now (hlc_data.singular_basic). */
 #define HLC_SPLIT(d) ((d)->singular_basic ? HLC_SOLVE_BASIC : 0)
 int hlc_dense_solve_cached(int32_t n, int32_t nnz, const int32_t *pos, const hlc_real *vals,

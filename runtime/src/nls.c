@@ -389,11 +389,12 @@ static inline hlc_real u_row(const lu_view *v, int32_t n, int32_t k, const hlc_r
   return s == 0 && signbit(yk) ? u_row_dense(v->LU, n, k, y, yk) : s;
 }
 
-/* b = 0 with HLC_SOLVE_ZERO_RHS and a cached regular (or consistent) matrix: z = 0 at once. A
- * Jacobian tangent, whose matrix the rhs evaluation before it has solved with, need not even
- * compare it. */
+/* b = 0 with HLC_SOLVE_ZERO_RHS and a cached regular (or consistent, unless HLC_SOLVE_REGULAR)
+ * matrix: z = 0 at once. A Jacobian tangent, whose matrix the rhs evaluation before it has
+ * solved with, need not even compare it. */
 static int zero_rhs_shortcut(int32_t n, const hlc_real *b, int flags, const hlc_real *c) {
-  if (!((flags & HLC_SOLVE_ZERO_RHS) && c[0] == 1.0 && c[1] <= 0 && c[4] == 1.0)) return 0;
+  int usable = (flags & HLC_SOLVE_REGULAR) ? c[1] == 0 : c[1] <= 0;
+  if (!((flags & HLC_SOLVE_ZERO_RHS) && c[0] == 1.0 && usable && c[4] == 1.0)) return 0;
   int32_t i = 0;
   while (i < n && b[i] == 0) i++;
   return i == n;
@@ -413,6 +414,7 @@ int hlc_dense_solve_cached(int32_t n, int32_t nnz, const int32_t *pos, const hlc
     memcpy(kept, vals, sizeof(hlc_real) * (size_t)nnz);
     lu_factor(n, c, (flags & HLC_SOLVE_MIXED) != 0);
   }
+  if ((flags & HLC_SOLVE_REGULAR) && c[1] != 0) return HLC_SOLVE_IRREGULAR;
   return lu_substitute(n, b, c, (flags & HLC_SOLVE_BASIC) != 0);
 }
 

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 import hlc
+from hlc.driver import plan_model
 from hlc.api import SimulationError
 
 pytestmark = pytest.mark.sundials
@@ -25,6 +26,22 @@ def test_brake_holds_a_torque_below_its_limit_without_creep(brake):
     assert np.all(r["brake.mode"] == 0)  # Stuck from the start to the end
     np.testing.assert_allclose(r["brake.tau"], 49.0, rtol=1e-12)  # it carries the whole torque
     assert r.stats["state_events"] == 0
+
+
+def test_a_torn_singular_locked_loop_splits_its_torque_over_the_whole_loop():
+    # Both brakes stuck: t1 + t2 = 40 N.m and nothing else fixes the split. The runtime's
+    # minimum-norm split is over the whole loop's unknowns: t1 appears in two of them (brake1.tau,
+    # brake1.sa), t2 in three (brake2.tau, brake2.sa and the torque between the brakes,
+    # brake1.flange_b.tau), all accelerations are 0 -- so min 2 t1^2 + 3 t2^2 gives t1 = 24,
+    # t2 = 16. The torn system in the two `sa` alone would split 20/20.
+    plan = plan_model(MODELS / "TwoBrakes.hlm").plan
+    torn = [b for b in plan.ode_blocks if getattr(b, "fallback", None) is not None]
+    assert [b.targets for b in torn] == [("brake1.sa", "brake2.sa")]
+    assert len(torn[0].fallback.targets) == 15
+    r = hlc.compile(MODELS / "TwoBrakes.hlm").simulate()
+    assert np.all(r["shaft.w"] == 0.0) and np.all(r["brake1.mode"] == 0)
+    np.testing.assert_allclose(r["brake1.tau"], 24.0, rtol=1e-12)
+    np.testing.assert_allclose(r["brake2.tau"], 16.0, rtol=1e-12)
 
 
 def test_brake_breaks_away_exactly_at_its_limit(brake):

@@ -4,7 +4,9 @@
  * right-hand sides per matrix, the matrix sometimes unchanged and sometimes changed between
  * calls. The results must be bit-identical (even the sign of a zero) and the return codes
  * equal; with HLC_SOLVE_ZERO_RHS after a solve with the same matrix, equal as values; with
- * HLC_SOLVE_CURRENT the same as the solve before it, whatever the values passed.
+ * HLC_SOLVE_CURRENT the same as the solve before it, whatever the values passed; with
+ * HLC_SOLVE_REGULAR the same for a regular matrix, else HLC_SOLVE_IRREGULAR and b untouched
+ * (or the same failure, e.g. for a NaN entry).
  * Prints "ok <cases>" or the first mismatches, exits 1 on any. */
 #include <stdio.h>
 #include <stdlib.h>
@@ -82,6 +84,22 @@ int main(void) {
         memcpy(b4, b, sizeof b);
         int r4 = hlc_dense_solve_cached(n, nnz, pos, junk, b4, f | HLC_SOLVE_CURRENT, cache);
         if (r4 != r2 || (r2 == 0 && memcmp(b3, b4, sizeof(hlc_real) * (size_t)n))) differ = 1;
+        /* HLC_SOLVE_REGULAR (a torn mixed system): the same solution if the matrix is regular
+         * (the mixed solve is the plain one), else HLC_SOLVE_IRREGULAR with b untouched */
+        if (mixed) {
+          hlc_real A5[NMAX * NMAX], b5[NMAX], b6[NMAX];
+          size_t nb = sizeof(hlc_real) * (size_t)n;
+          memcpy(A5, A, sizeof A);
+          memcpy(b5, b, sizeof b);
+          int regular = hlc_dense_solve(n, A5, b5) == 0 && r1 == 0 &&
+                        (f & HLC_SOLVE_ZERO_RHS || memcmp(b5, b2, nb) == 0);
+          memcpy(b6, b, sizeof b);
+          int r6 = hlc_dense_solve_cached(n, nnz, pos, vals, b6, f | HLC_SOLVE_REGULAR, cache);
+          if (regular ? r6 != 0 || (!(f & HLC_SOLVE_ZERO_RHS) && memcmp(b6, b2, nb))
+                      : !(r6 == HLC_SOLVE_IRREGULAR && memcmp(b6, b, nb) == 0) &&
+                        !(r6 == r1 && r1 > 0)) /* or the failure the mixed solve reports */
+            differ = 1;
+        }
         cases++;
         if (r1 != r2 || differ) {
           if (++bad <= 5)
