@@ -220,7 +220,7 @@ class ContextBuilder:
                 f"t = %.17g\", {c_string(self._label(b.targets))}, (double)e->t);")
         solve = [f"if ({call} != 0)", f"  {fail}"]
         if b.fallback is not None:  # not regular in this mode: the whole loop, which writes
-            whole = self._fallback(b, b_off, seq.tangent)  # its tears into b's cells
+            whole = self._fallback(b, b_off)  # its tears into b's cells
             solve = [f"rc = {call};", *after,
                      f"if (rc == HLC_SOLVE_IRREGULAR) {{ if ((rc = {whole}(e)) != 0) return rc; }}",
                      f"else if (rc != 0) {fail}"]
@@ -231,10 +231,10 @@ class ContextBuilder:
         for i, t in enumerate(b.targets):
             seq.assign(t, se.Symbol(st.w(b_off + i)))
 
-    def _fallback(self, b: LinearSystem, b_off: int, tangent: bool) -> str:
+    def _fallback(self, b: LinearSystem, b_off: int) -> str:
         """The function that solves a torn system's whole loop (`b.fallback`) and leaves the
         tears' values in b's solution cells at `b_off`."""
-        seq = Sequence(f"whole{b_off}", tangent=tangent)
+        seq = Sequence(f"whole{b_off}")
         self._emit_linear(seq, b.fallback)
         for i, t in enumerate(b.targets):
             seq.assign(self.storage.w(b_off + i), se.Symbol(t))

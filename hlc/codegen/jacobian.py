@@ -142,40 +142,26 @@ class ForwardMode:
         into[a.target] = se.Symbol(name)
 
     def _linear(self, ls: LinearSystem) -> None:
-        rhs = self._linear_rhs(ls)
-        fallback_rhs = None if ls.fallback is None else self._linear_rhs(ls.fallback)
-        if rhs is None and fallback_rhs is None:
-            for t in ls.targets:
-                self.tan.pop(t, None)
-            return
-        zero = (ZERO,) * len(ls.targets)
-        slots = tuple(self._slot(t) for t in ls.targets)
-        fallback = None
-        if ls.fallback is not None:  # the whole loop's tangent, into the same tear slots
-            slot_of = dict(zip(ls.targets, slots))
-            fb = ls.fallback
-            fallback = LinearSystem(tuple(slot_of.get(t) or self._cell() for t in fb.targets),
-                                    fb.matrix, fallback_rhs or (ZERO,) * len(fb.targets),
-                                    mixed=fb.mixed)
-        self.blocks.append(LinearSystem(slots, ls.matrix, rhs or zero, mixed=ls.mixed,
-                                        fallback=fallback))
-        for t, s in zip(ls.targets, slots):
-            self.tan[t] = se.Symbol(s)
-
-    def _linear_rhs(self, ls: LinearSystem) -> tuple[Expr, ...] | None:
-        """``db - dA z`` of ``A z = b``, or None if neither A nor b has a tangent."""
         n = len(ls.targets)
         dA = [self.tangent(e, self.tan) for e in ls.matrix]
         db = [self.tangent(e, self.tan) for e in ls.rhs]
         if all(d is None for d in dA) and all(d is None for d in db):
-            return None
+            for t in ls.targets:
+                self.tan.pop(t, None)
+            return
         zs = [se.Symbol(t) for t in ls.targets]
         rhs = []
         for i in range(n):
             terms = [] if db[i] is None else [db[i]]
             terms += [-dA[i * n + j] * zs[j] for j in range(n) if dA[i * n + j] is not None]
             rhs.append(se.Add(*terms) if terms else ZERO)
-        return tuple(rhs)
+        slots = tuple(self._slot(t) for t in ls.targets)
+        # a torn mixed system's tangent has no fallback: in a singular locked mode it takes the
+        # torn system's minimum-norm split, which approximates the whole loop's (exact where the
+        # states' derivatives do not depend on the split); only Newton's convergence sees it
+        self.blocks.append(LinearSystem(slots, ls.matrix, tuple(rhs), mixed=ls.mixed))
+        for t, s in zip(ls.targets, slots):
+            self.tan[t] = se.Symbol(s)
 
     def _nonlinear(self, nls: NonlinearSystem) -> None:
         n = len(nls.tears)

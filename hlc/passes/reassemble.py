@@ -247,13 +247,16 @@ def _float(x: Any) -> float:
     return float(x)
 
 
-def _blocks(schedule: Schedule, m: _Model, layout: _Layout) -> list[P.Block]:
+def _blocks(schedule: Schedule, m: _Model, layout: _Layout, *, tear_mixed: bool = True
+            ) -> list[P.Block]:
+    """The plan blocks of a schedule; `tear_mixed` False (initialization, which runs once)
+    keeps mixed loops whole: their torn form would need the whole loop as well."""
     out: list[P.Block] = []
     for block in schedule.blocks:
         if isinstance(block, AssignBlock):
             out.append(_assign(block.eq, block.var, m))
         else:
-            out += _loop(block, m)
+            out += _loop(block, m, tear_mixed)
     return out
 
 
@@ -266,11 +269,11 @@ def _assign(eq: int, var: int, m: _Model) -> P.Block:
     return P.Assign(sym.name, sol)
 
 
-def _loop(block: AlgebraicLoop, m: _Model) -> list[P.Block]:
+def _loop(block: AlgebraicLoop, m: _Model, tear_mixed: bool) -> list[P.Block]:
     """A torn loop: the causal assignments expressed in the tears, then either one small
     linear system in the tears (followed by the assignments) or a Newton iteration."""
     label = "; ".join(m.labels[e] for e in block.eqs[:4]) + (" ..." if len(block.eqs) > 4 else "")
-    mixed = _mixed(block, m, label)
+    mixed = _mixed(block, m, label, tear_mixed)
     if mixed is not None:
         return mixed
     inner: list[P.Assign] = []
@@ -297,7 +300,7 @@ def _loop(block: AlgebraicLoop, m: _Model) -> list[P.Block]:
                               jacobian, label)]
 
 
-def _mixed(block: AlgebraicLoop, m: _Model, label: str) -> list[P.Block] | None:
+def _mixed(block: AlgebraicLoop, m: _Model, label: str, tear: bool) -> list[P.Block] | None:
     """A loop whose coefficients depend on discrete values (a stuck or sliding friction
     element, DESIGN.md §4) is solved by LU with partial pivoting, which sees each mode's matrix
     (a tear that is a good pivot in one mode can vanish in another); it is torn only where the
@@ -327,7 +330,7 @@ def _mixed(block: AlgebraicLoop, m: _Model, label: str) -> list[P.Block] | None:
         matrix = [matrix[i * n + j] for i in range(n) for j in order]
         whole = P.LinearSystem(tuple(u.name for u in unknowns), tuple(matrix), tuple(rhs),
                                mixed=True)
-        return _torn_mixed(block, m, whole) or [whole]
+        return (_torn_mixed(block, m, whole) if tear else None) or [whole]
     jacobian = tuple(diff(e, u) for e in exprs for u in unknowns)
     return [P.NonlinearSystem(tuple(u.name for u in unknowns), (), tuple(exprs), jacobian,
                               label)]
@@ -423,7 +426,7 @@ def _init_blocks(result: StructuralResult, m: _Model, layout: _Layout
             name = graph.var_names[c]
             if name not in m.starts:
                 out.append(P.Assign(name, se.Integer(0)))
-    out += _blocks(sched, m, layout)
+    out += _blocks(sched, m, layout, tear_mixed=False)
     return out, warnings
 
 
