@@ -212,6 +212,8 @@ class ContextBuilder:
                     seq.assign(st.w(a_off + k), e)
             if b.mixed:
                 call = f"hlc_dense_solve_mixed({n}, w + {a_off}, w + {b_off}, HLC_SPLIT(e->d))"
+            elif n == 1:
+                call = f"hlc_solve1(w[{a_off}], w + {b_off})"
             else:
                 call = f"hlc_dense_solve({n}, w + {a_off}, w + {b_off})"
         for i, e in enumerate(b.rhs):
@@ -275,12 +277,16 @@ class ContextBuilder:
 
     def _print_assignments(self, cells: list[tuple[str, Any]]) -> tuple[list[str], tuple[str, ...]]:
         """`target = expr;` lines printed here (no CSE), and the locals they use."""
+        texts, uses = self.print_exprs([e for _, e in cells])
+        return [f"{self.storage.access[t][0]} = {x};" for (t, _), x in zip(cells, texts)], uses
+
+    def print_exprs(self, exprs: list[Any]) -> tuple[list[str], tuple[str, ...]]:
+        """C expressions of `exprs` over the storage (no CSE), and the locals they use."""
         pr = self.lowerer.printer
         saved = pr.used, pr.overlay
         pr.used, pr.overlay = set(), {}
         try:
-            lines = [f"{self.storage.access[t][0]} = {pr.doprint(e)};" for t, e in cells]
-            return lines, tuple(sorted(pr.used))
+            return [pr.doprint(e) for e in exprs], tuple(sorted(pr.used))
         finally:
             pr.used, pr.overlay = saved
 

@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING, Any
 import symengine as se
 
 from hlc.codegen.literals import c_int, c_string
-from hlc.codegen.lower import Sequence
+from hlc.codegen.lower import Raw, Sequence
 from hlc.ir import plan as P
 from hlc.ir.dae import INITIAL_ONLY, SAMPLE, STATE_EVENT, TIME_EVENT
 
@@ -73,6 +73,13 @@ class HybridCode:
         self.n_state_events = sum(1 for r in self.plan.relations if r.kind == STATE_EVENT)
 
     # ---------------------------------------------------------------- sequences
+    def _call_of(self, parts: list[Any], name: str) -> str:
+        """The function to call for lowered `parts`: the part itself, or a wrapper `name`."""
+        if len(parts) == 1:
+            return parts[0].name
+        self.cb._callback(f"HLC_INTERNAL int {name}(hlc_eval *e)", [], parts, "e")
+        return name
+
     def _cells(self, seq: Sequence, *exprs: Any) -> str:
         """Evaluate `exprs` into fresh work cells; their C names, comma-separated."""
         st = self.cb.storage
@@ -198,14 +205,24 @@ class HybridCode:
         out = [Function("static int model_event_update(hlc_data *d, hlc_real t, hlc_real *x)",
                         body, [], "return 0;", False)]
 
-        zc = Sequence("zc")
+        zc, masks = Sequence("zc"), Sequence("zcmask")
         guards = self._guards()
+        mask_cell: dict[Any, str] = {}
         for i, r in enumerate(self.plan.relations[:self.n_state_events]):
-            args = self._cells(zc, r.expr, r.scale)
-            crossing = f"hlc_rel_crossing(e->d, {i}, {args})"
-            if guards.get(r.name) is not None:  # masked while its guard is false
-                crossing = f"({self._cells(zc, guards[r.name])} != 0 ? {crossing} : 1.0)"
-            zc.raw(f"e->r[{i}] = {crossing};", uses=("w",))
+            (x, scale), uses = cb.print_exprs([r.expr, r.scale])  # one statement, no cells
+            crossing = f"hlc_rel_crossing(e->d, {i}, {x}, {scale})"
+            guard = guards.get(r.name)
+            if guard is not None:  # masked while its guard is false
+                if guard not in mask_cell:
+                    mask_cell[guard] = self._cells(masks, guard)
+                crossing = f"({mask_cell[guard]} != 0 ? {crossing} : 1.0)"
+            zc.raw(f"e->r[{i}] = {crossing};", uses=("w", *uses))
+        if mask_cell:  # the masks change only at events: once per frozen stretch
+            stamp = f"w + {cb.storage.alloc(1)}"
+            call = self._call_of(cb._lower(masks), "hlcg_zcmask")
+            zc.items.insert(0, Raw((f"if (!hlc_stamp_current(e->d, {stamp})) {{",
+                                    f"  if ((rc = {call}(e)) != 0) return rc;",
+                                    f"  hlc_stamp_set(e->d, {stamp});", "}"), ("w", "rc")))
         zc_parts = cb._lower(zc)
         out.append(Function(
             "static int model_zero_crossings(hlc_data *d, hlc_real t, const hlc_real *x, "

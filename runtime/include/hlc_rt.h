@@ -481,6 +481,13 @@ static inline hlc_real hlc_sign(hlc_real x) { return x > 0 ? 1.0 : (x < 0 ? -1.0
  * is destroyed; b holds the solution on return. Returns 0, or k + 1 when column k has no usable
  * pivot (singular or non-finite matrix). */
 int hlc_dense_solve(int32_t n, hlc_real *A, hlc_real *b);
+/* hlc_dense_solve(1, &a, b), inline: generated code solves hundreds of these per evaluation (an
+ * equation whose coefficient of its unknown switches with the mode). */
+static inline int hlc_solve1(hlc_real a, hlc_real *b) {
+  if (!(a != 0 && isfinite(a))) return 1;
+  *b = *b / a;
+  return isfinite(*b) ? 0 : 1;
+}
 /* The same for a system whose matrix depends on discrete values (a mixed system): a singular
  * but consistent one -- two stuck friction elements holding one motion share a torque -- gets
  * its minimum-norm solution, or with flags HLC_SOLVE_BASIC its basic solution (the
@@ -522,6 +529,14 @@ static inline int hlc_lu_current(const hlc_data *d, const hlc_real *cache) {
 }
 static inline void hlc_lu_stamp(const hlc_data *d, hlc_real *cache) {
   cache[5] = d->frozen ? d->epoch : -1.0;
+}
+/* The same for other event-constant values kept in work cells (the zero crossings' masks): the
+ * cell `stamp` says in which frozen stretch they were computed. */
+static inline int hlc_stamp_current(const hlc_data *d, const hlc_real *stamp) {
+  return d->frozen && *stamp == d->epoch;
+}
+static inline void hlc_stamp_set(const hlc_data *d, hlc_real *stamp) {
+  *stamp = d->frozen ? d->epoch : -1.0;
 }
 
 /* Callback of an equation system: out = F(z) (residuals) or out = dF/dz (row-major n x n) at

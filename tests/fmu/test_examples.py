@@ -123,8 +123,12 @@ def test_wing_line_model_exchange_matches_the_executable(fmu, exe, tmp_path):
                        output_interval=0.01, relative_tolerance=1e-7)
     err, name, at = worst_mismatch(ref, res, names, t_max=0.214)
     assert err < 1e-4, f"{name} at t = {at}: {err:.2e} of its range"
+    # the states through the stick-slip phase: its event times differ between the two
+    # integrators, and so do the states, by about 1e-4 of their ranges (measured: 0.9e-4 and
+    # 1.0e-4 for two builds whose C differs only in rounding, 2.6e-4 with the executable at
+    # --tolerance 1e-7: the spread of the phase, not a tolerance effect)
     err, name, at = worst_mismatch(ref, res, states)
-    assert err < 1e-4, f"state {name} at t = {at}: {err:.2e} of its range"
+    assert err < 5e-4, f"state {name} at t = {at}: {err:.2e} of its range"
     ref_events, events = event_times(ref["time"]), event_times(res["time"])
     assert ref_events[0] == pytest.approx(0.2) and events[0] == pytest.approx(0.2)
     assert np.max(np.abs(events[:6] - ref_events[:6])) < 1e-5  # the first slips

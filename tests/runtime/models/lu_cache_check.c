@@ -6,7 +6,7 @@
  * equal; with HLC_SOLVE_ZERO_RHS after a solve with the same matrix, equal as values; with
  * HLC_SOLVE_CURRENT the same as the solve before it, whatever the values passed; with
  * HLC_SOLVE_REGULAR the same for a regular matrix, else HLC_SOLVE_IRREGULAR and b untouched
- * (or the same failure, e.g. for a NaN entry).
+ * (or the same failure, e.g. for a NaN entry); hlc_solve1 as hlc_dense_solve for n = 1.
  * Prints "ok <cases>" or the first mismatches, exits 1 on any. */
 #include <stdio.h>
 #include <stdlib.h>
@@ -68,12 +68,17 @@ int main(void) {
           for (int i = 0; i < n; i++) b[i] = 0.0;
           f |= HLC_SOLVE_ZERO_RHS;
         }
+        int differ = 0;
         memcpy(A2, A, sizeof A);
         memcpy(b2, b, sizeof b);
         memcpy(b3, b, sizeof b);
         int r1 = mixed ? hlc_dense_solve_mixed(n, A2, b2, 0) : hlc_dense_solve(n, A2, b2);
+        if (n == 1 && !mixed) { /* the inline scalar solve generated code uses instead */
+          hlc_real x = b[0];
+          int r7 = hlc_solve1(A[0], &x);
+          if (r7 != r1 || (r1 == 0 && memcmp(&x, &b2[0], sizeof x))) differ = 1;
+        }
         int r2 = hlc_dense_solve_cached(n, nnz, pos, vals, b3, f, cache);
-        int differ = 0;
         for (int i = 0; i < n && r1 == 0; i++)
           if (f & HLC_SOLVE_ZERO_RHS ? !(b2[i] == b3[i]) : memcmp(&b2[i], &b3[i], sizeof b[i]))
             differ = 1;
