@@ -235,12 +235,14 @@ class ContextBuilder:
 
     def _fallback(self, b: LinearSystem, b_off: int) -> str:
         """The function that solves a torn system's whole loop (`b.fallback`) and leaves the
-        tears' values in b's solution cells at `b_off`."""
+        tears' values in b's solution cells at `b_off` (compiled as run-once code: it runs only
+        where the torn system is singular, e.g. while two friction elements on one motion
+        are stuck)."""
         seq = Sequence(f"whole{b_off}")
         self._emit_linear(seq, b.fallback)
         for i, t in enumerate(b.targets):
             seq.assign(self.storage.w(b_off + i), se.Symbol(t))
-        parts = self._lower(seq)
+        parts = self._lower(seq, cold=True)  # runs only in singular modes: -O0 is enough
         if len(parts) == 1:
             return parts[0].name
         name = f"hlcg_whole{b_off}"

@@ -484,9 +484,8 @@ int hlc_dense_solve(int32_t n, hlc_real *A, hlc_real *b);
 /* hlc_dense_solve(1, &a, b), inline: generated code solves hundreds of these per evaluation (an
  * equation whose coefficient of its unknown switches with the mode). */
 static inline int hlc_solve1(hlc_real a, hlc_real *b) {
-  if (!(a != 0 && isfinite(a))) return 1;
-  *b = *b / a;
-  return isfinite(*b) ? 0 : 1;
+  *b = *b / a; /* a = 0 makes it inf or nan */
+  return isfinite(a) && isfinite(*b) ? 0 : 1;
 }
 /* The same for a system whose matrix depends on discrete values (a mixed system): a singular
  * but consistent one -- two stuck friction elements holding one motion share a torque -- gets
