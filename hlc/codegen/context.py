@@ -242,12 +242,7 @@ class ContextBuilder:
         self._emit_linear(seq, b.fallback)
         for i, t in enumerate(b.targets):
             seq.assign(self.storage.w(b_off + i), se.Symbol(t))
-        parts = self._lower(seq, cold=True)  # runs only in singular modes: -O0 is enough
-        if len(parts) == 1:
-            return parts[0].name
-        name = f"hlcg_whole{b_off}"
-        self._callback(f"HLC_INTERNAL int {name}(hlc_eval *e)", [], parts, "e")
-        return name
+        return self._entry(self._lower(seq, cold=True), f"hlcg_whole{b_off}")
 
     def _lu_cache(self, b: LinearSystem,
                   nonzeros: list[int]) -> tuple[int, int, list[str], tuple[str, ...]]:
@@ -268,11 +263,7 @@ class ContextBuilder:
                 seq = Sequence(f"luv{cache}")
                 for target, expr in cells:
                     seq.assign(target, expr)
-                parts = self._lower(seq)
-                name = parts[0].name
-                if len(parts) > 1:
-                    name = f"hlcg_luv{cache}"
-                    self._callback(f"HLC_INTERNAL int {name}(hlc_eval *e)", [], parts, "e")
+                name = self._entry(self._lower(seq), f"hlcg_luv{cache}")
                 fill, uses = [f"if (!cur && (rc = {name}(e)) != 0) return rc;"], ("rc",)
             self.lu_caches[key] = (cache, vals, fill, uses)
         return self.lu_caches[key]
@@ -350,6 +341,14 @@ class ContextBuilder:
             q.cold = cold
         self.parts.extend(parts)
         return parts
+
+    def _entry(self, parts: list[Part], name: str) -> str:
+        """The function to call for lowered `parts`: the only part, or a wrapper `name` that
+        calls them in turn."""
+        if len(parts) == 1:
+            return parts[0].name
+        self._callback(f"HLC_INTERNAL int {name}(hlc_eval *e)", [], parts, "e")
+        return name
 
     def _callback(self, signature: str, prologue: list[str], parts: list[Part],
                   arg: str) -> None:

@@ -73,13 +73,6 @@ class HybridCode:
         self.n_state_events = sum(1 for r in self.plan.relations if r.kind == STATE_EVENT)
 
     # ---------------------------------------------------------------- sequences
-    def _call_of(self, parts: list[Any], name: str) -> str:
-        """The function to call for lowered `parts`: the part itself, or a wrapper `name`."""
-        if len(parts) == 1:
-            return parts[0].name
-        self.cb._callback(f"HLC_INTERNAL int {name}(hlc_eval *e)", [], parts, "e")
-        return name
-
     def _cells(self, seq: Sequence, *exprs: Any) -> str:
         """Evaluate `exprs` into fresh work cells; their C names, comma-separated."""
         st = self.cb.storage
@@ -219,7 +212,7 @@ class HybridCode:
             zc.raw(f"e->r[{i}] = {crossing};", uses=("w", *uses))
         if mask_cell:  # the masks change only at events: once per frozen stretch
             stamp = f"w + {cb.storage.alloc(1)}"
-            call = self._call_of(cb._lower(masks), "hlcg_zcmask")
+            call = cb._entry(cb._lower(masks), "hlcg_zcmask")
             zc.items.insert(0, Raw((f"if (!hlc_stamp_current(e->d, {stamp})) {{",
                                     f"  if ((rc = {call}(e)) != 0) return rc;",
                                     f"  hlc_stamp_set(e->d, {stamp});", "}"), ("w", "rc")))
