@@ -28,7 +28,7 @@ import numpy as np
 from hlc.codegen import BuildResult, CodegenOptions, build_plan
 from hlc.ir.plan import SimPlan
 
-ABI = 3  # HLC_RT_ABI the declarations below describe (tests check it against hlc_rt.h)
+ABI = 4  # HLC_RT_ABI the declarations below describe (tests check it against hlc_rt.h)
 
 _CDEF = """
 typedef double hlc_real;
@@ -58,7 +58,7 @@ typedef struct { void *ctx; void *begin; void *row; void *end; } hlc_result_sink
 typedef struct { hlc_experiment run; int32_t linear_solver; long max_steps;
                  int32_t max_event_iterations; } hlc_sim_options;
 typedef struct { long steps, rhs_evals, jac_evals, events, error_test_fails, nonlin_conv_fails;
-                 long lin_setups, newton_iters;
+                 long lin_setups, newton_iters, root_evals;
                  long state_events, time_events, silent_events, event_passes;
                  int32_t terminated;
                  long output_rows; double wall_seconds; hlc_real t_end;
@@ -234,6 +234,7 @@ class CompiledModel:
                      "error_test_fails": st.error_test_fails,
                      "nonlin_conv_fails": st.nonlin_conv_fails,
                      "lin_setups": st.lin_setups, "newton_iters": st.newton_iters,
+                     "root_evals": st.root_evals,
                      "rows": st.output_rows,
                      "wall_seconds": st.wall_seconds, "t_end": st.t_end,
                      "linear_solver": _text(st.linear_solver), "status": rc,

@@ -54,7 +54,7 @@
 #include <math.h>   /* generated code includes only this header and uses libm */
 #include <stdio.h>
 
-#define HLC_RT_ABI 3
+#define HLC_RT_ABI 4
 
 #ifdef __cplusplus
 extern "C" {
@@ -331,6 +331,7 @@ typedef struct hlc_sim_options {
 typedef struct hlc_sim_stats {
   long steps, rhs_evals, jac_evals, events, error_test_fails, nonlin_conv_fails;
   long lin_setups, newton_iters; /* CVODE's linear-solver setups (factorizations), iterations */
+  long root_evals;          /* evaluations of the zero-crossing functions (root finding) */
   long state_events, time_events;
   long silent_events;       /* crossings after which nothing the solver sees changed */
   long event_passes;        /* evaluations of the model in event iterations (all events) */

@@ -304,9 +304,10 @@ int main(int argc, char **argv) {
            st.linear_solver, st.wall_seconds, out);
   if (verbose && !quiet)
     printf("hlc: %s: solver: %ld Newton iterations, %ld linear-solver setups, %ld error-test "
-           "failures, %ld convergence failures; %ld event-iteration passes, %ld silent events\n",
+           "failures, %ld convergence failures, %ld root-function evaluations; %ld "
+           "event-iteration passes, %ld silent events\n",
            m->name, st.newton_iters, st.lin_setups, st.error_test_fails, st.nonlin_conv_fails,
-           st.event_passes, st.silent_events);
+           st.root_evals, st.event_passes, st.silent_events);
   hlc_data_free(d);
   return rc;
 }

@@ -379,6 +379,7 @@ static void add_counters(void *mem, hlc_sim_stats *st) {
   if (CVodeGetNumNonlinSolvConvFails(mem, &v) == CV_SUCCESS) st->nonlin_conv_fails += v;
   if (CVodeGetNumLinSolvSetups(mem, &v) == CV_SUCCESS) st->lin_setups += v;
   if (CVodeGetNumNonlinSolvIters(mem, &v) == CV_SUCCESS) st->newton_iters += v;
+  if (CVodeGetNumGEvals(mem, &v) == CV_SUCCESS) st->root_evals += v;
 }
 
 /* Hybrid models: remember the values at an event's left limit. */

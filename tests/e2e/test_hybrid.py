@@ -52,6 +52,8 @@ def test_brake_breaks_away_exactly_at_its_limit(brake):
     assert np.all(w[before] == 0.0) and np.all(phi[before] == 0.0)
     moving = np.flatnonzero(r["brake.mode"] == 1)
     assert t[moving[0]] == pytest.approx(6.0, abs=1e-6)
+    # CVODE evaluates the crossing functions after every step, and more while locating a root
+    assert r.stats["root_evals"] > r.stats["steps"] > 0
     after = t > 6 + 1e-3
     s = t[after] - 6.0
     np.testing.assert_allclose(w[after], 0.5 * s**2, rtol=1e-5, atol=1e-7)  # a = 2 s / J
