@@ -520,23 +520,24 @@ enum { HLC_SOLVE_MIXED = 1, HLC_SOLVE_ZERO_RHS = 2, HLC_SOLVE_BASIC = 4, HLC_SOL
 int hlc_dense_solve_cached(int32_t n, int32_t nnz, const int32_t *pos, const hlc_real *vals,
                            hlc_real *b, int flags, hlc_real *cache);
 
-/* Between events nothing an event-constant matrix depends on can change: once a cache has been
- * checked in the current frozen stretch (hlc_lu_stamp after the solve), generated code neither
- * assembles nor compares the matrix again and passes HLC_SOLVE_CURRENT, which skips the
- * comparison (a fifth of the aircraft's model evaluations went into the assembly alone). */
-static inline int hlc_lu_current(const hlc_data *d, const hlc_real *cache) {
-  return d->frozen && cache[0] == 1.0 && cache[5] == d->epoch;
-}
-static inline void hlc_lu_stamp(const hlc_data *d, hlc_real *cache) {
-  cache[5] = d->frozen ? d->epoch : -1.0;
-}
-/* The same for other event-constant values kept in work cells (the zero crossings' masks): the
- * cell `stamp` says in which frozen stretch they were computed. */
+/* Event-constant values kept in work memory (the zero crossings' masks, LU caches): the cell
+ * `stamp` says in which frozen stretch they were last computed or checked; between events
+ * nothing they depend on can change. */
 static inline int hlc_stamp_current(const hlc_data *d, const hlc_real *stamp) {
   return d->frozen && *stamp == d->epoch;
 }
 static inline void hlc_stamp_set(const hlc_data *d, hlc_real *stamp) {
   *stamp = d->frozen ? d->epoch : -1.0;
+}
+/* Once an LU cache has been checked in the current frozen stretch (hlc_lu_stamp after the
+ * solve), generated code neither assembles nor compares the matrix again and passes
+ * HLC_SOLVE_CURRENT, which skips the comparison (a fifth of the aircraft's model evaluations
+ * went into the assembly alone). Its stamp is cache[5]. */
+static inline int hlc_lu_current(const hlc_data *d, const hlc_real *cache) {
+  return cache[0] == 1.0 && hlc_stamp_current(d, cache + 5);
+}
+static inline void hlc_lu_stamp(const hlc_data *d, hlc_real *cache) {
+  hlc_stamp_set(d, cache + 5);
 }
 
 /* Callback of an equation system: out = F(z) (residuals) or out = dF/dz (row-major n x n) at
