@@ -511,9 +511,10 @@ int hlc_dense_solve_mixed(int32_t n, hlc_real *A, hlc_real *b, int flags);
  * before has solved with. */
 enum { HLC_SOLVE_MIXED = 1, HLC_SOLVE_ZERO_RHS = 2, HLC_SOLVE_BASIC = 4, HLC_SOLVE_CURRENT = 8,
        HLC_SOLVE_REGULAR = 16 };
-/* With HLC_SOLVE_REGULAR, a matrix that is not regular returns HLC_SOLVE_IRREGULAR (b untouched
- * but for HLC_SOLVE_ZERO_RHS) instead of its minimum-norm or basic solution: a torn mixed system,
- * whose caller then solves the whole loop (the split of a singular one is over all unknowns). */
+/* With HLC_SOLVE_REGULAR, a matrix that is not regular returns HLC_SOLVE_IRREGULAR with b
+ * untouched (also with HLC_SOLVE_ZERO_RHS) instead of its minimum-norm or basic solution: a torn
+ * mixed system, whose caller then solves the whole loop (the split of a singular one is over
+ * all its unknowns). */
 #define HLC_SOLVE_IRREGULAR (-1)
 /* The split of singular locked systems the instance uses now (hlc_data.singular_basic). */
 #define HLC_SPLIT(d) ((d)->singular_basic ? HLC_SOLVE_BASIC : 0)

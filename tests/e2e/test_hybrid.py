@@ -8,6 +8,7 @@ import pytest
 
 import hlc
 from hlc.driver import plan_model
+from hlc.ir.plan import LinearSystem
 from hlc.api import SimulationError
 
 pytestmark = pytest.mark.sundials
@@ -35,7 +36,7 @@ def test_a_torn_singular_locked_loop_splits_its_torque_over_the_whole_loop():
     # brake1.flange_b.tau), all accelerations are 0 -- so min 2 t1^2 + 3 t2^2 gives t1 = 24,
     # t2 = 16. The torn system in the two `sa` alone would split 20/20.
     plan = plan_model(MODELS / "TwoBrakes.hlm").plan
-    torn = [b for b in plan.ode_blocks if getattr(b, "fallback", None) is not None]
+    torn = [b for b in plan.ode_blocks if isinstance(b, LinearSystem) and b.fallback is not None]
     assert [b.targets for b in torn] == [("brake1.sa", "brake2.sa")]
     assert len(torn[0].fallback.targets) == 15
     r = hlc.compile(MODELS / "TwoBrakes.hlm").simulate()
