@@ -199,57 +199,120 @@ static inline hlc_real *row(const band_lu *f, sunindextype i) {
 static sunindextype smin(sunindextype a, sunindextype b) { return a < b ? a : b; }
 static sunindextype smax(sunindextype a, sunindextype b) { return a > b ? a : b; }
 
-/* Factor the SUNBandMatrix A (P A = L U). Returns 0, or k + 1 if column k has no pivot. */
-static sunindextype band_factor(band_lu *f, SUNMatrix A) {
-  sunindextype n = f->n, ml = f->ml, mu = f->mu;
-  memset(f->lu, 0, sizeof(hlc_real) * (size_t)n * (size_t)f->w);
+/* Factor the SUNBandMatrix A (P A = L U). Returns 0, or k + 1 if column k has no pivot. The
+ * factors' fields are read into locals once: a store to piv[] could alias them otherwise. */
+static inline __attribute__((always_inline)) sunindextype factor_w(band_lu *f, SUNMatrix A,
+                                                                   sunindextype ml,
+                                                                   sunindextype mu) {
+  sunindextype n = f->n, w = f->w, *piv = f->piv;
+  hlc_real *lu = f->lu, *rdiag = f->rdiag;
+#define RL(i) (lu + ((i) * (w - 1) + ml))
+  memset(lu, 0, sizeof(hlc_real) * (size_t)n * (size_t)w);
   for (sunindextype j = 0; j < n; j++) {
     const sunrealtype *col = SM_COLUMN_B(A, j);
-    for (sunindextype i = smax(0, j - mu); i <= smin(n - 1, j + ml); i++) R(f, i, j) = col[i - j];
+    for (sunindextype i = smax(0, j - mu); i <= smin(n - 1, j + ml); i++) RL(i)[j] = col[i - j];
   }
   for (sunindextype k = 0; k < n; k++) {
-    sunindextype last = smin(n - 1, k + ml), jend = smin(n - 1, k + ml + mu), p = k;
-    hlc_real best = fabs(R(f, k, k));
+    int interior = k + ml + mu < n;
+    sunindextype last = interior ? k + ml : smin(n - 1, k + ml);
+    sunindextype jend = interior ? k + ml + mu : n - 1, p = k;
+    hlc_real best = fabs(RL(k)[k]);
+#pragma GCC unroll 8
     for (sunindextype i = k + 1; i <= last; i++)
-      if (fabs(R(f, i, k)) > best) best = fabs(R(f, i, k)), p = i;
-    f->piv[k] = p;
+      if (fabs(RL(i)[k]) > best) best = fabs(RL(i)[k]), p = i;
+    piv[k] = p;
     if (!(best > 0) || !isfinite(best)) return k + 1;
-    if (p != k)
+    hlc_real *rk = RL(k);
+    if (p != k) {
+      hlc_real *rp = RL(p);
+#pragma GCC unroll 8
       for (sunindextype j = k; j <= jend; j++) {
-        hlc_real t = R(f, k, j);
-        R(f, k, j) = R(f, p, j);
-        R(f, p, j) = t;
+        hlc_real t = rk[j];
+        rk[j] = rp[j];
+        rp[j] = t;
       }
-    hlc_real rd = 1.0 / R(f, k, k);
-    f->rdiag[k] = rd;
-    const hlc_real *rk = row(f, k);
+    }
+    hlc_real rd = 1.0 / rk[k];
+    rdiag[k] = rd;
+#pragma GCC unroll 8
     for (sunindextype i = k + 1; i <= last; i++) {
-      hlc_real *ri = row(f, i), l = ri[k] * rd;
+      hlc_real *ri = RL(i), l = ri[k] * rd;
       ri[k] = l;
       if (l != 0)
+#pragma GCC unroll 8
         for (sunindextype j = k + 1; j <= jend; j++) ri[j] -= l * rk[j];
     }
   }
+#undef RL
   return 0;
 }
 
-/* b := A^-1 b with the factors. */
-static void band_substitute(const band_lu *f, hlc_real *b) {
-  sunindextype n = f->n, ml = f->ml;
-  for (sunindextype k = 0; k < n; k++) {
-    sunindextype p = f->piv[k], last = smin(n - 1, k + ml);
+/* factor_w with the widths as constants up to 4 each (the drive chain's are 3 + 2): its loops
+ * unrolled, 3 % of the drive chain's run (bench/README.md) */
+#define WIDTHS_4(X, L) X(L, 0) X(L, 1) X(L, 2) X(L, 3) X(L, 4)
+#define PAIRS_4(X) WIDTHS_4(X, 0) WIDTHS_4(X, 1) WIDTHS_4(X, 2) WIDTHS_4(X, 3) WIDTHS_4(X, 4)
+static sunindextype band_factor(band_lu *f, SUNMatrix A) {
+  if (f->ml <= 4 && f->mu <= 4) switch (f->ml * 5 + f->mu) {
+#define FACTOR_CASE(L, U) case L * 5 + U: return factor_w(f, A, L, U);
+      PAIRS_4(FACTOR_CASE)
+    }
+  return factor_w(f, A, f->ml, f->mu);
+}
+
+/* The substitution with the widths as compile-time constants: its inner loops unrolled and
+ * without bounds in the interior, the ends of the band by the general loop; the operations and
+ * their order are the same for every width, so the results are bit-identical. */
+static inline __attribute__((always_inline)) void forward_w(const band_lu *f, hlc_real *b,
+                                                            sunindextype ml) {
+  sunindextype n = f->n, k = 0;
+  for (; k + ml < n; k++) {
+    sunindextype p = f->piv[k];
     hlc_real bk = b[p];
     b[p] = b[k];
     b[k] = bk;
-    for (sunindextype i = k + 1; i <= last; i++) b[i] -= R(f, i, k) * bk;
+#pragma GCC unroll 8
+    for (sunindextype i = k + 1; i <= k + ml; i++) b[i] -= R(f, i, k) * bk;
   }
-  /* by columns of U: x[k], then its column out of the rows above, the next row's first (the
-   * chain from one row to the next is one multiply-subtract, not the whole row's dot product) */
-  for (sunindextype k = n - 1; k >= 0; k--) {
+  for (; k < n; k++) {
+    sunindextype p = f->piv[k];
+    hlc_real bk = b[p];
+    b[p] = b[k];
+    b[k] = bk;
+    for (sunindextype i = k + 1; i < n; i++) b[i] -= R(f, i, k) * bk;
+  }
+}
+
+/* by columns of U: x[k], then its column out of the rows above, the next row's first (the
+ * chain from one row to the next is one multiply-subtract, not the whole row's dot product) */
+static inline __attribute__((always_inline)) void backward_w(const band_lu *f, hlc_real *b,
+                                                             sunindextype wu) {
+  sunindextype k = f->n - 1;
+  for (; k >= wu; k--) {
     hlc_real xk = b[k] * f->rdiag[k];
     b[k] = xk;
-    for (sunindextype i = k - 1, i0 = smax(0, k - ml - f->mu); i >= i0; i--)
-      b[i] -= row(f, i)[k] * xk;
+#pragma GCC unroll 8
+    for (sunindextype i = k - 1; i >= k - wu; i--) b[i] -= row(f, i)[k] * xk;
+  }
+  for (; k >= 0; k--) {
+    hlc_real xk = b[k] * f->rdiag[k];
+    b[k] = xk;
+    for (sunindextype i = k - 1; i >= 0; i--) b[i] -= row(f, i)[k] * xk;
+  }
+}
+
+/* b := A^-1 b with the factors (the widths as constants up to 8 each) */
+#define WIDTHS_8(X) X(0) X(1) X(2) X(3) X(4) X(5) X(6) X(7) X(8)
+static void band_substitute(const band_lu *f, hlc_real *b) {
+  sunindextype ml = f->ml, wu = f->ml + f->mu;
+#define FORWARD_CASE(W) case W: forward_w(f, b, W); break;
+#define BACKWARD_CASE(W) case W: backward_w(f, b, W); break;
+  switch (ml) {
+    WIDTHS_8(FORWARD_CASE)
+    default: forward_w(f, b, ml);
+  }
+  switch (wu) {
+    WIDTHS_8(BACKWARD_CASE)
+    default: backward_w(f, b, wu);
   }
 }
 

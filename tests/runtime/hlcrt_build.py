@@ -95,17 +95,22 @@ class Builder:
         _run(["ar", "rcs", str(lib), *objs])
         return lib
 
-    def model_exe(self, model: str, *defines: str, sanitize: bool = False) -> Path:
-        """Compile tests/runtime/models/<model>.c and link it into an executable."""
+    def model_exe(self, model: str, *defines: str, sanitize: bool = False,
+                  internal: bool = False) -> Path:
+        """Compile tests/runtime/models/<model>.c and link it into an executable.
+
+        ``internal``: a check of the runtime's own parts, compiled like the runtime (it sees
+        the SUNDIALS headers), not like a model."""
         src = MODELS / f"{model}.c"
-        key = hashlib.sha256(
-            (src.read_text() + repr(defines) + repr(sanitize)).encode()).hexdigest()[:12]
+        key = hashlib.sha256((src.read_text() + repr(defines) + repr(sanitize)
+                              + repr(internal)).encode()).hexdigest()[:12]
         exe = self.root / f"{model}-{key}"
         if exe.exists():
             return exe
         lib = self.runtime_lib(sanitize=sanitize)
         obj = exe.with_suffix(".o")
-        mflags = ["-std=c11", "-O1", *WARN, f"-I{RUNTIME / 'include'}"]
+        mflags = (compile_flags(self.info) if internal
+                  else ["-std=c11", "-O1", *WARN, f"-I{RUNTIME / 'include'}"])
         mflags += [f"-D{d}" for d in defines]
         if sanitize:
             mflags += SANITIZE

@@ -161,6 +161,14 @@ def test_band_order_recovers_the_bandwidth_of_shuffled_chains_and_paths(builder,
     assert proc.stdout.startswith("ok 400")
 
 
+def test_band_lu_solves_every_width_to_rounding_level(builder, tmp_path):
+    # linsol_band.c's factor and substitution (unrolled up to widths 4 + 4 and 8, general
+    # beyond) on random band matrices, with row swaps and permuted states
+    proc = run_exe(builder.model_exe("band_check", internal=True), cwd=tmp_path)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert proc.stdout.startswith("ok 1815")
+
+
 def test_auto_takes_the_band_solver_for_a_narrow_sparse_model(builder, tmp_path):
     proc = run_exe(builder.model_exe("chain"), "-o", "c.csv", "--stop-time", "0.01", "-v",
                    cwd=tmp_path)
