@@ -28,8 +28,8 @@ from hlc.passes.structural.consistency import StructuralSingularity
 from hlc.passes.structural.graph import ProblemBuilder
 from hlc.passes.structural.pipeline import analyze
 from hlc.passes.structural.tearing import GreedyTearing
-from hlc.passes.symbolic.calculus import (coefficient, diff, fold_piecewise, linear_system,
-                                          solve_linear, time_derivative)
+from hlc.passes.symbolic.calculus import (coefficient, diff, fold_piecewise, linear_coefficients,
+                                          linear_system, solve_linear, time_derivative)
 from hlc.passes.symbolic.to_dae import TIME
 
 
@@ -71,7 +71,9 @@ def build_problem(dae: Dae) -> tuple[Any, _Model]:
     modes = _modes(dae)
     for k, r in enumerate(residuals):
         cols = sorted({column[s] for s in r.expr.free_symbols if s in column})
-        solvable = [c for c in cols if _solvable(r.expr, symbols[c], params)]
+        coef = linear_coefficients(r.expr, [symbols[c] for c in cols])
+        solvable = [c for c in cols if symbols[c] in coef
+                    and all(s in params or s == TIME for s in coef[symbols[c]].free_symbols)]
         b.equation(r.label, cols, solvable, initial=k >= len(dae.equations))
     model = _Model(dae, symbols, column, params, modes, [r.expr for r in residuals],
                    [r.label for r in residuals], [r.span for r in residuals],
@@ -86,12 +88,6 @@ def _modes(dae: Dae) -> set[Any]:
         out |= {se.Symbol(d.name), se.Symbol(f"pre({d.name})")}
     out |= {se.Symbol(r.name) for r in dae.relations}
     return out
-
-
-def _solvable(expr: Any, var: Any, params: set[Any]) -> bool:
-    """Linear in `var` with a coefficient in parameters and time only."""
-    ab = coefficient(expr, var)
-    return ab is not None and all(s in params or s == TIME for s in ab[0].free_symbols)
 
 
 def reassemble(dae: Dae) -> tuple[P.SimPlan, StructuralResult, list[Diagnostic]]:

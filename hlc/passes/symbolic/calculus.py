@@ -94,6 +94,24 @@ def coefficient(expr: Expr, var: Any) -> tuple[Expr, Expr] | None:
     return a, rest + dep.xreplace({var: se.Integer(0)})
 
 
+def linear_coefficients(expr: Expr, variables: Iterable[Any]) -> dict[Any, Expr]:
+    """{var: a} for each of `variables` that `expr` is linear in (``expr == a*var + b``, `a`
+    free of var and of piecewise parts): `coefficient`'s `a` for many variables at once, the
+    sum's terms and their symbols taken apart once (structural analysis asks this of every
+    equation and each of its unknowns)."""
+    terms = expr.args if isinstance(expr, se.Add) else (expr,)
+    symbols = [t.free_symbols for t in terms]
+    out: dict[Any, Expr] = {}
+    for var in variables:
+        dep = [t for t, fs in zip(terms, symbols) if var in fs]
+        if not dep:
+            continue
+        a = diff(se.Add(*dep), var)
+        if a != 0 and var not in a.free_symbols and not _has_piecewise(a):
+            out[var] = a
+    return out
+
+
 def solve_linear(expr: Expr, var: Any) -> Expr | None:
     """The solution of ``0 = expr`` for `var` if expr is linear in var with a coefficient that
     does not depend on var, else None.  (A coefficient that may vanish at run time -- e.g.
