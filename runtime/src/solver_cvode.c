@@ -25,6 +25,7 @@
 #include "hlc_rt.h"
 #include "hlc_sun_compat.h"
 #include "linsol_band.h"
+#include "vector_ops.h"
 
 /* auto: the band solver for a sparse model whose permuted pattern has ml + mu at most this
  * (bench/README.md, "Linear solvers": 8-25 % faster than KLU on the drive chain from 50 to
@@ -102,22 +103,6 @@ static double now_seconds(void) {
 /* ------------------------------------------------------------------------------------------ */
 
 static const char *state_name(const hlc_model *m, int32_t i) { return m->states[i].name; }
-
-/* CVODE's weighted RMS norm (the error test and Newton's convergence test: a few per step) with
- * four partial sums: SUNDIALS' serial one is a single chain of dependent additions, 10 % of the
- * drive chain's run (bench/README.md). Installed on the state vector, whose clones inherit it. */
-static sunrealtype wrms_norm(N_Vector x, N_Vector w) {
-  sunindextype n = NV_LENGTH_S(x), i = 0;
-  const sunrealtype *xd = NV_DATA_S(x), *wd = NV_DATA_S(w);
-  sunrealtype s0 = 0, s1 = 0, s2 = 0, s3 = 0;
-  for (; i + 4 <= n; i += 4) {
-    sunrealtype p0 = xd[i] * wd[i], p1 = xd[i + 1] * wd[i + 1];
-    sunrealtype p2 = xd[i + 2] * wd[i + 2], p3 = xd[i + 3] * wd[i + 3];
-    s0 += p0 * p0, s1 += p1 * p1, s2 += p2 * p2, s3 += p3 * p3;
-  }
-  for (; i < n; i++) s0 += (xd[i] * wd[i]) * (xd[i] * wd[i]);
-  return sqrt(((s0 + s1) + (s2 + s3)) / (sunrealtype)n);
-}
 
 static int cv_rhs(sunrealtype t, N_Vector y, N_Vector ydot, void *ud) {
   sim *s = ud;
@@ -624,7 +609,7 @@ static int sim_setup_solver(sim *s, const hlc_sim_options *opt) {
   s->y = N_VMake_Serial(s->n, d->x, s->ctx);
   s->atol = N_VNew_Serial(s->n, s->ctx);
   if (!s->y || !s->atol) return -1;
-  s->y->ops->nvwrmsnorm = wrms_norm;
+  hlc_install_vector_ops(s->y);
   /* absolute tolerance: 10% of the relative one on the nominal scale (like DASSL in Dymola, whose
    * results hlc is compared with, it keeps small signals -- a creeping gear -- accurate) */
   for (int32_t i = 0; i < s->n; i++) NV_Ith_S(s->atol, i) = 0.1 * s->run.tolerance * s->nominal[i];

@@ -169,6 +169,13 @@ def test_band_lu_solves_every_width_to_rounding_level(builder, tmp_path):
     assert proc.stdout.startswith("ok 1815")
 
 
+def test_vector_operations_match_sundials_bit_for_bit(builder, tmp_path):
+    # vector_ops.c (installed on CVODE's vectors) against SUNDIALS' serial operations
+    proc = run_exe(builder.model_exe("vector_ops_check", internal=True), cwd=tmp_path)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert re.match(r"ok 3014 (avx2|portable)$", proc.stdout.strip()), proc.stdout
+
+
 def test_auto_takes_the_band_solver_for_a_narrow_sparse_model(builder, tmp_path):
     proc = run_exe(builder.model_exe("chain"), "-o", "c.csv", "--stop-time", "0.01", "-v",
                    cwd=tmp_path)
