@@ -71,6 +71,8 @@ typedef struct hlc_stepper {
   /* integration state between calls of sim_step_to */
   hlc_real t, t_event, last_event;
   int burst;                  /* consecutive events without time advancing: chattering */
+  int klu_fresh;              /* KLU: pivot afresh at the next factorization (after a failure) */
+  long conv_fails;            /* CVODE's convergence failures when klu_fresh was last updated */
 } sim;
 
 void hlc_sim_options_default(const hlc_model *m, hlc_sim_options *opt) {
@@ -187,26 +189,46 @@ static int jac_values(sim *s, sunrealtype t, N_Vector y, N_Vector fy, hlc_real *
 }
 
 #ifdef HLC_HAVE_KLU
-/* KLU after a restart: SUNLinSolInitialize makes the next setup analyse the pattern afresh,
- * although it never changes. Keep the symbolic analysis (the fill-reducing order and the block
- * triangular form depend on the pattern only: a new analysis gives the same) and factor with
- * fresh pivots. (Keeping the pivots too, a refactorization, made Newton fail at the drive's
- * stop: 7073580, removed.) Otherwise SUNDIALS' own setup. */
+/* KLU after a restart: SUNLinSolInitialize (CVodeReInit, at every event) makes the next setup
+ * analyse the pattern and pivot afresh. The pattern never changes, so the symbolic analysis
+ * (fill-reducing order, block triangular form) is kept; and the pivot order too: the setup
+ * after a restart refactors, as every setup between restarts does (with SUNDIALS' condition
+ * check). A fresh factorization after a restart (its iteration matrix is close to I: a first
+ * step is short) picked the same pivots in every seed case: the results are the same bits, and
+ * the +20 degC extension's first second 7.9 -> 7.0 s (bench/README.md). Once Newton has failed
+ * to converge since the last fresh factorization (`klu_fresh`, set by jac_sparse), the next
+ * setup pivots afresh: the stale pivots that made Newton fail at the drive's stop in 7073580
+ * (which kept the first factorization's pivots for the whole run) cannot persist. */
 #if defined(SUNDIALS_INT64_T)
 typedef SuiteSparse_long klu_index; /* what sun_klu_* take for sunindextype */
 #else
 typedef int klu_index;
 #endif
-static int klu_setup_keep_symbolic(SUNLinearSolver S, SUNMatrix A) {
+static int klu_setup_keep_pivots(SUNLinearSolver S, SUNMatrix A) {
   SUNLinearSolverContent_KLU c = (SUNLinearSolverContent_KLU)S->content;
+  sim *s = c->common.user_data;
   if (!(c->first_factorize && c->symbolic)) return SUNLinSolSetup_KLU(S, A);
+  if (c->numeric && !s->klu_fresh) {
+    c->first_factorize = 0;
+    return SUNLinSolSetup_KLU(S, A);
+  }
   if (c->numeric) sun_klu_free_numeric(&c->numeric, &c->common);
   c->numeric = sun_klu_factor((klu_index *)SUNSparseMatrix_IndexPointers(A),
                               (klu_index *)SUNSparseMatrix_IndexValues(A),
                               SUNSparseMatrix_Data(A), c->symbolic, &c->common);
   if (!c->numeric) return c->last_flag = SUNLS_PACKAGE_FAIL_UNREC;
   c->first_factorize = 0;
+  s->klu_fresh = 0;
   return c->last_flag = 0;
+}
+
+/* After a convergence failure, the next factorization pivots afresh (klu_setup_keep_pivots). */
+static void klu_note_failures(sim *s) {
+  long fails = 0;
+  if (CVodeGetNumNonlinSolvConvFails(s->mem, &fails) != CV_SUCCESS || fails == s->conv_fails) return;
+  s->conv_fails = fails;
+  s->klu_fresh = 1;
+  ((SUNLinearSolverContent_KLU)s->LS->content)->first_factorize = 1;
 }
 #endif
 
@@ -214,6 +236,9 @@ static int jac_sparse(sunrealtype t, N_Vector y, N_Vector fy, SUNMatrix J, void 
                       N_Vector t1, N_Vector t2, N_Vector t3) {
   (void)t1; (void)t2; (void)t3;
   sim *s = ud;
+#ifdef HLC_HAVE_KLU
+  klu_note_failures(s);
+#endif
   load_pattern(s, J); /* cheap, and robust against any solver-side change of the structure */
   return jac_values(s, t, y, fy, SM_DATA_S(J));
 }
@@ -654,7 +679,8 @@ static int sim_setup_solver(sim *s, const hlc_sim_options *opt) {
     load_pattern(s, s->A);
     s->LS = SUNLinSol_KLU(s->y, s->A, s->ctx);
     if (!s->LS) return -1;
-    s->LS->ops->setup = klu_setup_keep_symbolic;
+    s->LS->ops->setup = klu_setup_keep_pivots;
+    ((SUNLinearSolverContent_KLU)s->LS->content)->common.user_data = s;
     /* AMD, not SUNDIALS' default COLAMD: the aircraft's iteration matrix (326 states, 8,222
      * nonzeros) gets 9.7k instead of 13.5k nonzeros in L + U, refactorization 90 instead of
      * 110 us, a solve 8.5 instead of 10.6 us (bench/README.md) */
