@@ -21,7 +21,7 @@ from hlc import __version__
 from hlc.codegen.errors import CodegenError
 from hlc.codegen.events import HybridCode, register_storage
 from hlc.codegen.jacobian import (ForwardMode, TangentSegment, color_columns, fit_segments,
-                                  segment_tangent)
+                                  order_groups, segment_tangent)
 from hlc.codegen.literals import c_comment, c_double, c_int, c_string, c_string_or_null
 from hlc.codegen.lower import Lowerer, Part, Sequence, Storage
 from hlc.ir.plan import (DERIVATIVE, DISCRETE, PARAM, REAL, STATE, TIME, Assign, Block,
@@ -396,6 +396,7 @@ class ContextBuilder:
                 segment_tangent(blocks, {st.w(seed + s.index): s.index for s in self.states},
                                 self.opt.tangent_segment_ops),
                 groups, self.opt.tangent_max_share)
+            groups = order_groups(groups, segments)
             segment_parts = []
             for k, sgm in enumerate(segments):
                 seq = Sequence(f"tan{k}", tangent=True)

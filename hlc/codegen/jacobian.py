@@ -311,3 +311,26 @@ def fit_segments(segments: list[TangentSegment], groups: list[list[int]],
         else:
             runs.append([sg])
     return [run[0] if len(run) == 1 else _joined(run) for run in runs]
+
+
+def order_groups(groups: list[list[int]], segments: list[TangentSegment]) -> list[list[int]]:
+    """The column groups in the order that zeroes the fewest work cells between them.
+
+    A group runs the segments that read its columns; before it, the runtime zeroes the cells of
+    the segments the previous group ran and this one does not (runtime/src/jacobian.c). The
+    values do not depend on the order, so it is chosen greedily: from the first group, always
+    the group whose transition zeroes the fewest cells next (ties: the lower index). The
+    aircraft: 81k cells zeroed per Jacobian in colouring order, 14k in this one."""
+    if len(groups) < 3 or len(segments) < 2:
+        return groups
+    runs = [frozenset(s for s, sg in enumerate(segments) if not sg.columns.isdisjoint(g))
+            for g in groups]
+    size = [len(sg.cells) for sg in segments]
+    left = set(range(1, len(groups)))
+    order = [0]
+    while left:
+        last = runs[order[-1]]
+        nxt = min(left, key=lambda g: (sum(size[s] for s in last - runs[g]), g))
+        order.append(nxt)
+        left.remove(nxt)
+    return [groups[g] for g in order]

@@ -9,7 +9,8 @@ import symengine as se
 import handplans as plans
 from hlc.api import _ffi
 from hlc.codegen.context import CodegenOptions
-from hlc.codegen.jacobian import color_columns, fit_segments, segment_tangent
+from hlc.codegen.jacobian import (TangentSegment, color_columns, fit_segments, order_groups,
+                                  segment_tangent)
 from hlc.ir.plan import Assign
 from hlc.ir.plan import SparsityPattern
 
@@ -143,3 +144,24 @@ def test_segments_are_joined_where_the_same_groups_reach_them_or_all_when_they_s
     whole = fit_segments(segments, groups, max_share=share - 1e-9)
     assert len(whole) == 1 and whole[0].cells == ("a", "b", "c", "d")
     assert fit_segments(segments, groups, max_share=share + 1e-9) == fitted
+
+
+def test_groups_are_ordered_to_zero_the_fewest_cells_between_them():
+    def seg(cols, ncells):
+        return TangentSegment((), frozenset(cols), tuple(f"c{cols}_{k}" for k in range(ncells)), 1)
+
+    # segment k is read by column k only; segment 4 (10 cells) by columns 0 and 2
+    segments = [seg([0], 1), seg([1], 1), seg([2], 1), seg([3], 1), seg([0, 2], 10)]
+    groups = [[0], [1], [2], [3]]
+
+    def zeroed(order):  # what runtime/src/jacobian.c zeroes between consecutive groups
+        runs = [{s for s, sg in enumerate(segments) if not sg.columns.isdisjoint(g)}
+                for g in order]
+        return sum(len(segments[s].cells) for a, b in zip(runs, runs[1:]) for s in a - b)
+
+    ordered = order_groups(groups, segments)
+    # group 0 first, then group 2 (it reuses segment 4's cells), the rest by index
+    assert ordered == [[0], [2], [1], [3]]
+    assert zeroed(ordered) == 1 + 11 + 1 < zeroed(groups) == 11 + 1 + 11
+    assert sorted(ordered) == sorted(groups)
+    assert order_groups(groups[:2], segments) == groups[:2]  # nothing to choose
