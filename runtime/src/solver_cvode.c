@@ -51,7 +51,10 @@ typedef struct hlc_stepper {
   int32_t nnz;
   int32_t *colptr, *rowind;   /* owned copies (full pattern for dense models) */
   int model_jac_is_sparse;    /* the model's jacobian() writes CSC values (else column-major) */
-  hlc_real *jbuf;             /* scatter buffer (dense or band solver, sparse model jacobian) */
+  hlc_real *jbuf;             /* the Jacobian's values (sparse: kept for linsys_sparse), or a
+                               * scatter buffer (dense or band solver, sparse model jacobian) */
+  int32_t *diag;              /* sparse: the position of each column's diagonal entry */
+  int have_jac;               /* sparse: jbuf holds a Jacobian */
   /* finite-difference colouring */
   int32_t ngroups;
   int32_t *group_start, *group_cols; /* columns of group g: group_cols[group_start[g] ..] */
@@ -196,7 +199,7 @@ static int jac_values(sim *s, sunrealtype t, N_Vector y, N_Vector fy, hlc_real *
  * check). A fresh factorization after a restart (its iteration matrix is close to I: a first
  * step is short) picked the same pivots in every seed case: the results are the same bits, and
  * the +20 degC extension's first second 7.9 -> 7.0 s (bench/README.md). Once Newton has failed
- * to converge since the last fresh factorization (`klu_fresh`, set by jac_sparse), the next
+ * to converge since the last fresh factorization (`klu_fresh`, set by linsys_sparse), the next
  * setup pivots afresh: the stale pivots that made Newton fail at the drive's stop in 7073580
  * (which kept the first factorization's pivots for the whole run) cannot persist. */
 #if defined(SUNDIALS_INT64_T)
@@ -232,15 +235,31 @@ static void klu_note_failures(sim *s) {
 }
 #endif
 
-static int jac_sparse(sunrealtype t, N_Vector y, N_Vector fy, SUNMatrix J, void *ud,
-                      N_Vector t1, N_Vector t2, N_Vector t3) {
+/* The iteration matrix M = I - gamma J for KLU, in one pass over the Jacobian values kept in
+ * jbuf (recomputed when CVODE asks: !jok). CVODE's own linear-system function zeroes, copies and
+ * saves the sparse matrix and adds I with SUNDIALS' sparse operations, which search every column
+ * for its diagonal: 8 % of the -20 degC extension. The same operations per entry (c J, then
+ * + 1 on the diagonal), so the same bits. */
+static int linsys_sparse(sunrealtype t, N_Vector y, N_Vector fy, SUNMatrix A, sunbooleantype jok,
+                         sunbooleantype *jcur, sunrealtype gamma, void *ud, N_Vector t1,
+                         N_Vector t2, N_Vector t3) {
   (void)t1; (void)t2; (void)t3;
   sim *s = ud;
+  if (!jok || !s->have_jac) {
 #ifdef HLC_HAVE_KLU
-  klu_note_failures(s);
+    klu_note_failures(s);
 #endif
-  load_pattern(s, J); /* cheap, and robust against any solver-side change of the structure */
-  return jac_values(s, t, y, fy, SM_DATA_S(J));
+    int rc = jac_values(s, t, y, fy, s->jbuf);
+    if (rc != 0) return rc;
+    s->have_jac = 1;
+    *jcur = SUNTRUE;
+  } else {
+    *jcur = SUNFALSE;
+  }
+  sunrealtype *a = SM_DATA_S(A), c = -gamma;
+  for (int32_t q = 0; q < s->nnz; q++) a[q] = c * s->jbuf[q];
+  for (int32_t j = 0; j < s->n; j++) a[s->diag[j]] += 1.0;
+  return 0;
 }
 
 /* J(pinv[i], pinv[j]) = d xdot[i] / d x[j]: the band matrix of the permuted states. */
@@ -486,6 +505,7 @@ static void sim_free(sim *s) {
   free(s->colptr);
   free(s->rowind);
   free(s->jbuf);
+  free(s->diag);
   free(s->perm);
   free(s->pinv);
   free(s->group_start);
@@ -675,8 +695,16 @@ static int sim_setup_solver(sim *s, const hlc_sim_options *opt) {
   } else if (s->sparse) {
 #ifdef HLC_HAVE_KLU
     s->A = SUNSparseMatrix(s->n, s->n, s->nnz, CSC_MAT, s->ctx);
-    if (!s->A) return -1;
-    load_pattern(s, s->A);
+    s->jbuf = malloc(sizeof(hlc_real) * (size_t)s->nnz);
+    s->diag = malloc(sizeof(int32_t) * (size_t)s->n);
+    if (!s->A || !s->jbuf || !s->diag) return -1;
+    load_pattern(s, s->A); /* the pattern (with its full diagonal) never changes */
+    for (int32_t j = 0; j < s->n; j++) {
+      s->diag[j] = -1;
+      for (int32_t q = s->colptr[j]; q < s->colptr[j + 1]; q++)
+        if (s->rowind[q] == j) s->diag[j] = q;
+      if (s->diag[j] < 0) return -1; /* hlc_data_new checked the pattern: cannot happen */
+    }
     s->LS = SUNLinSol_KLU(s->y, s->A, s->ctx);
     if (!s->LS) return -1;
     s->LS->ops->setup = klu_setup_keep_pivots;
@@ -707,7 +735,7 @@ static int sim_setup_solver(sim *s, const hlc_sim_options *opt) {
   if (!s->LS) return -1;
   f = CVodeSetLinearSolver(s->mem, s->LS, s->A);
   if (f == CV_SUCCESS && s->band) f = CVodeSetJacFn(s->mem, jac_band);
-  else if (f == CV_SUCCESS && s->sparse) f = CVodeSetJacFn(s->mem, jac_sparse);
+  else if (f == CV_SUCCESS && s->sparse) f = CVodeSetLinSysFn(s->mem, linsys_sparse);
   else if (f == CV_SUCCESS && m->jacobian) f = CVodeSetJacFn(s->mem, jac_dense);
   if (f == CV_SUCCESS && m->n_zero_crossings > 0) {
     f = CVodeRootInit(s->mem, m->n_zero_crossings, cv_roots);
