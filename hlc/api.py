@@ -28,7 +28,7 @@ import numpy as np
 from hlc.codegen import BuildResult, CodegenOptions, build_plan
 from hlc.ir.plan import SimPlan
 
-ABI = 4  # HLC_RT_ABI the declarations below describe (tests check it against hlc_rt.h)
+ABI = 5  # HLC_RT_ABI the declarations below describe (tests check it against hlc_rt.h)
 
 _CDEF = """
 typedef double hlc_real;

@@ -6,7 +6,8 @@ Generated functions (descriptor fields, see runtime/include/hlc_rt.h for the con
   while ``d->initial``, else the right-hand side), then the discrete equations in order, the
   pending reinits and terminate() requests, then every relation re-evaluated (with hysteresis,
   by the runtime's ``hlc_rel_*`` helpers, which count the indicators that changed);
-- ``model_zero_crossings``: the right-hand side, then one crossing function per state event;
+- ``model_zero_crossings``: the right-hand side (not with ``d->zc_reuse``: the runtime's last
+  right-hand side stands), then one crossing function per state event;
 - ``model_next_time_event``: the earliest scheduled time event after ``t``;
 - ``model_check``: assert() conditions (warnings are logged once, errors stop the run).
 
@@ -194,7 +195,6 @@ class HybridCode:
         branch("d->guessing", guess_parts, disc_parts)
         branch("d->initial", init_parts, ode_parts)
         body += [f"if ((rc = {q.name}(&e)) != 0) return rc;" for q in rel_parts]
-        calls_ode = [f"{q.name}(&e)" for q in ode_parts]
         out = [Function("static int model_event_update(hlc_data *d, hlc_real t, hlc_real *x)",
                         body, [], "return 0;", False)]
 
@@ -217,10 +217,12 @@ class HybridCode:
                                     f"  if ((rc = {call}(e)) != 0) return rc;",
                                     f"  hlc_stamp_set(e->d, {stamp});", "}"), ("w", "rc")))
         zc_parts = cb._lower(zc)
+        reals = cb._entry(ode_parts, "hlcg_zc_reals") if ode_parts else None
         out.append(Function(
             "static int model_zero_crossings(hlc_data *d, hlc_real t, const hlc_real *x, "
             "hlc_real *g)", ["hlc_eval e = {d, t, (hlc_real *)x, d->xdot, NULL, g};"],
-            calls_ode + [f"{q.name}(&e)" for q in zc_parts]))
+            ([f"(d->zc_reuse ? 0 : {reals}(&e))"] if reals else [])
+            + [f"{q.name}(&e)" for q in zc_parts]))
 
         te = Sequence("tev")
         for i, r in enumerate(self.plan.relations):

@@ -54,7 +54,7 @@
 #include <math.h>   /* generated code includes only this header and uses libm */
 #include <stdio.h>
 
-#define HLC_RT_ABI 4
+#define HLC_RT_ABI 5
 
 #ifdef __cplusplus
 extern "C" {
@@ -123,7 +123,8 @@ typedef int (*hlc_jacobian_fn)(struct hlc_data *d, hlc_real t, const hlc_real *x
 typedef int (*hlc_outputs_fn)(struct hlc_data *d, hlc_real t, const hlc_real *x, hlc_real *xdot);
 /* Hybrid models (all four NULL for continuous ones), DESIGN.md §4:
  * zero_crossings: g[k] = crossing function of state-event relation k at (t, x), with d and rel
- *   frozen; its sign always agrees with rel[k] (hlc_rel_crossing).
+ *   frozen; its sign always agrees with rel[k] (hlc_rel_crossing). With d->zc_reuse the reals
+ *   and derivatives are not recomputed: d->v and d->xdot are taken as they are.
  * event_update: one pass of the event iteration at time t: the discrete variables from pre_d
  *   and rel (while d->guessing only those that read no relation: the others are the guess),
  *   the pending reinits (hlc_reinit) and terminate() requests, then every real (initialization
@@ -203,6 +204,10 @@ typedef struct hlc_data {
   int32_t frozen;                     /* 1 while the integrator runs between events: discrete
                                          values, relations and parameters cannot change */
   hlc_real epoch;                     /* counts the frozen stretches (hlc_lu_current) */
+  int32_t zc_reuse;                   /* 1: zero_crossings takes v and xdot as they are (the
+                                         last rhs evaluation, at the Newton iterate just before
+                                         the state x it is called with) and computes only the
+                                         crossing functions */
   hlc_real next_time_event;           /* written by next_time_event */
   int32_t *reinit_flag, *reinit_state;/* [n_reinits] pending reinits */
   hlc_real *reinit_value;

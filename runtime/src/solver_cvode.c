@@ -75,6 +75,8 @@ typedef struct hlc_stepper {
   hlc_real t, t_event, last_event;
   int burst;                  /* consecutive events without time advancing: chattering */
   int klu_fresh;              /* KLU: pivot afresh at the next factorization (after a failure) */
+  hlc_real rhs_t;             /* the time of the last rhs evaluation by CVODE */
+  int rhs_fresh;              /* d->v and d->xdot are still that evaluation's (cv_roots) */
   long conv_fails;            /* CVODE's convergence failures when klu_fresh was last updated */
 } sim;
 
@@ -125,12 +127,29 @@ static int cv_rhs(sunrealtype t, N_Vector y, N_Vector ydot, void *ud) {
       return 1; /* recoverable: CVODE retries with a smaller step, then gives up */
     }
   }
+  if (s->m->zero_crossings) { /* for cv_roots: the reals and derivatives of this evaluation */
+    memcpy(s->d->xdot, f, sizeof(hlc_real) * (size_t)s->m->n_states);
+    s->rhs_t = t;
+    s->rhs_fresh = 1;
+  }
   return 0;
 }
 
+/* The crossing functions at (t, y). After each step CVODE asks for them at the new state,
+ * whose time its last right-hand side had too: Newton's last iterate, which differs from the
+ * new state by the last correction (converged: a fraction of the error tolerance). Their reals
+ * and derivatives are taken from that evaluation, and only the crossings are computed -- with
+ * the new state's own values where they read states. That evaluation is half of the root
+ * functions' cost (bench/README.md); a sign it gets wrong is one within that correction of
+ * zero, and the root search, which evaluates everything at the interpolated states, then
+ * places the root within it too. Every other call (the root search, after a restart) computes
+ * everything. */
 static int cv_roots(sunrealtype t, N_Vector y, sunrealtype *g, void *ud) {
   sim *s = ud;
+  s->d->zc_reuse = s->rhs_fresh && t == s->rhs_t;
+  s->rhs_fresh = 0;
   int rc = s->m->zero_crossings(s->d, t, NV_DATA_S(y), g);
+  s->d->zc_reuse = 0;
   return rc < 0 ? -1 : 0;
 }
 
@@ -138,6 +157,7 @@ static int jac_dense(sunrealtype t, N_Vector y, N_Vector fy, SUNMatrix J, void *
                      N_Vector t1, N_Vector t2, N_Vector t3) {
   (void)t1; (void)t2; (void)t3;
   sim *s = ud;
+  s->rhs_fresh = 0; /* the model's reals are about to be the Jacobian's */
   SUNMatZero(J);
   if (!s->model_jac_is_sparse)
     return s->m->jacobian(s->d, t, NV_DATA_S(y), NV_DATA_S(fy), SM_DATA_D(J)) < 0 ? -1 : 0;
@@ -162,6 +182,7 @@ static void load_pattern(sim *s, SUNMatrix J) {
 /* The Jacobian's values on the pattern in use (CSC order): the model's, else column-grouped
  * finite differences. */
 static int jac_values(sim *s, sunrealtype t, N_Vector y, N_Vector fy, hlc_real *val) {
+  s->rhs_fresh = 0; /* the model's reals are about to be the Jacobian's */
   memset(val, 0, sizeof(hlc_real) * (size_t)s->nnz);
   if (s->m->jacobian) {
     int rc = s->m->jacobian(s->d, t, NV_DATA_S(y), NV_DATA_S(fy), val);
@@ -399,6 +420,7 @@ static void failure_message(sim *s, hlc_sim_stats *st, int flag, hlc_real t) {
 static int outputs_at(sim *s, hlc_real t) {
   hlc_data *d = s->d;
   d->t = t;
+  s->rhs_fresh = 0;
   int rc;
   if (d->model->outputs) rc = d->model->outputs(d, t, d->x, d->xdot);
   else if (d->model->rhs) rc = d->model->rhs(d, t, d->x, d->xdot);
