@@ -693,6 +693,11 @@ static int sim_setup_solver(sim *s, const hlc_sim_options *opt) {
    * Its stability-limit detection lowers the order instead: the aircraft's -55 degC extension
    * 111,729 -> 31,292 steps (bench/README.md). */
   if (f == CV_SUCCESS) f = CVodeSetStabLimDet(s->mem, SUNTRUE);
+  /* A new iteration matrix when gamma (the step) has changed by 50 %, not CVODE's 30 %: after
+   * each event the step grows from small, and the refactorizations this asked for were a
+   * quarter of the aircraft's run; the seed extensions 0-9 % faster, the drive chain the same
+   * (bench/README.md; 1.0 and above cost more steps than they save). */
+  if (f == CV_SUCCESS) f = CVodeSetDeltaGammaMaxLSetup(s->mem, 0.5);
   if (f != CV_SUCCESS) {
     failure_message(s, st, f, s->run.start_time);
     return HLC_ERR_SIMULATION;
