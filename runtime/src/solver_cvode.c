@@ -449,6 +449,14 @@ static void add_counters(void *mem, hlc_sim_stats *st) {
   if (CVodeGetNumGEvals(mem, &v) == CV_SUCCESS) st->root_evals += v;
 }
 
+/* CVodeReInit at (t, y), which zeroes CVODE's counters: they are added to the statistics
+ * first, and the convergence failures klu_note_failures compares with start again. */
+static int restart(sim *s, hlc_real t) {
+  add_counters(s->mem, s->st);
+  s->conv_fails = 0;
+  return CVodeReInit(s->mem, t, s->y);
+}
+
 /* Hybrid models: remember the values at an event's left limit. */
 static void keep_left(sim *s) {
   const hlc_model *m = s->m;
@@ -693,11 +701,6 @@ static int sim_setup_solver(sim *s, const hlc_sim_options *opt) {
    * Its stability-limit detection lowers the order instead: the aircraft's -55 degC extension
    * 111,729 -> 31,292 steps (bench/README.md). */
   if (f == CV_SUCCESS) f = CVodeSetStabLimDet(s->mem, SUNTRUE);
-  /* A new iteration matrix when gamma (the step) has changed by 50 %, not CVODE's 30 %: after
-   * each event the step grows from small, and the refactorizations this asked for were a
-   * quarter of the aircraft's run; the seed extensions 0-9 % faster, the drive chain the same
-   * (bench/README.md; 1.0 and above cost more steps than they save). */
-  if (f == CV_SUCCESS) f = CVodeSetDeltaGammaMaxLSetup(s->mem, 0.5);
   if (f != CV_SUCCESS) {
     failure_message(s, st, f, s->run.start_time);
     return HLC_ERR_SIMULATION;
@@ -875,8 +878,7 @@ static int sim_step_to(sim *s, hlc_real tout) {
                  d->terminate_message);
         return HLC_OK;
       }
-      add_counters(mem, st); /* a restart zeroes CVODE's counters */
-      if ((f = CVodeReInit(mem, t, s->y)) != CV_SUCCESS) {
+      if ((f = restart(s, t)) != CV_SUCCESS) {
         failure_message(s, st, f, t);
         return HLC_ERR_SIMULATION;
       }
@@ -1105,8 +1107,7 @@ int hlc_stepper_restart(hlc_stepper *s) {
       return HLC_ERR_SIMULATION;
   }
   if (outputs_at(s, s->t) != 0) goto fail;
-  add_counters(s->mem, st);
-  int f = CVodeReInit(s->mem, s->t, s->y);
+  int f = restart(s, s->t);
   if (f != CV_SUCCESS) {
     failure_message(s, st, f, s->t);
     return HLC_ERR_SIMULATION;
