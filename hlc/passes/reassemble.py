@@ -28,8 +28,8 @@ from hlc.passes.structural.consistency import StructuralSingularity
 from hlc.passes.structural.graph import ProblemBuilder
 from hlc.passes.structural.pipeline import analyze
 from hlc.passes.structural.tearing import GreedyTearing
-from hlc.passes.symbolic.calculus import (coefficient, diff, fold_piecewise, linear_coefficients,
-                                          linear_system, solve_linear, time_derivative)
+from hlc.passes.symbolic.calculus import (diff, fold_piecewise, linear_coefficients, linear_system,
+                                          solve_linear, time_derivative)
 from hlc.passes.symbolic.to_dae import TIME
 
 
@@ -342,9 +342,10 @@ def _torn_mixed(block: AlgebraicLoop, m: _Model, whole: P.LinearSystem) -> list[
     for e in block.eqs:
         syms = m.exprs[e].free_symbols
         found = tuple(v for v in block.vars if m.symbols[v] in syms)
+        coef = linear_coefficients(m.exprs[e], [m.symbols[v] for v in found])
         incidence.eq_neighbors[e] = found
-        incidence.eq_solvable[e] = tuple(v for v in found
-                                         if _numeric_pivot(m.exprs[e], m.symbols[v]))
+        incidence.eq_solvable[e] = tuple(v for v in found if m.symbols[v] in coef
+                                         and coef[m.symbols[v]].is_number)
     loop = GreedyTearing()(block.eqs, block.vars, incidence)  # type: ignore[arg-type]
     if not loop.causal or not loop.tears:
         return None
@@ -370,11 +371,6 @@ class _Incidence:
 
     eq_neighbors: dict[int, tuple[int, ...]]
     eq_solvable: dict[int, tuple[int, ...]]
-
-
-def _numeric_pivot(expr: Any, var: Any) -> bool:
-    ab = coefficient(expr, var)
-    return ab is not None and ab[0].is_number and ab[0] != 0
 
 
 MAX_SUBSTITUTED_OPS = 400  # beyond this, a loop is iterated rather than solved symbolically
