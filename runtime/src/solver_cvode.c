@@ -1,7 +1,8 @@
 /*
  * solver_cvode.c -- the simulation driver: CVODE (BDF, Newton) with a dense or KLU sparse
- * linear solver, output on a fixed grid, root finding for zero crossings and a bounded event
- * iteration, and failure reports that say when, why and what to try.
+ * linear solver, output on a fixed grid, root finding for zero crossings (cv_roots) and a
+ * bounded event iteration, and failure reports that say when, why and what to try. CVODE's
+ * vectors get hlc's faster operations (vector_ops.c).
  *
  * Linear solver (descriptor's linear_solver, overridable with hlc_sim_options.linear_solver):
  *   dense   SUNDenseMatrix + SUNLinSol_Dense. Jacobian: the model's (column-major), else CVODE's
@@ -9,7 +10,9 @@
  *   sparse  SUNSparseMatrix (CSC) + SUNLinSol_KLU, pattern from the descriptor (a dense model
  *           forced to sparse gets the full pattern, whose CSC value order equals column-major).
  *           Jacobian: the model's, else column-grouped finite differences on the pattern
- *           (Curtis-Powell-Reid 1974: structurally orthogonal columns share one rhs call).
+ *           (Curtis-Powell-Reid 1974: structurally orthogonal columns share one rhs call); the
+ *           iteration matrix I - gamma J formed by linsys_sparse, KLU's pivots kept across
+ *           restarts (klu_setup_keep_pivots).
  *   band    SUNBandMatrix + hlc's band LU (linsol_band.c) on the states in reverse
  *           Cuthill-McKee order; the Jacobian as for sparse, scattered into the permuted band.
  *   auto    the descriptor's choice, except that a sparse model whose permuted bandwidth is
