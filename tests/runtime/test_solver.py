@@ -200,6 +200,25 @@ def test_sparse_pattern_without_diagonal_is_rejected(builder, tmp_path):
     assert "diagonal entry (6, 6)" in proc.stderr
 
 
+def test_root_functions_reuse_the_last_rhs_of_the_same_time(builder, tmp_path):
+    """zc_reuse (cv_roots): the model, which fails the run when asked to reuse reals that are
+    not from an evaluation at that time or derivatives that are not that evaluation's, is asked
+    to reuse after nearly every step, and the crossings stay where they are. (One output row:
+    a step that passes an output time has its crossings checked at that time first, with
+    interpolated states, which is not a reuse.)"""
+    exe = builder.model_exe("zc_reuse_check")
+    proc = run_exe(exe, "-o", "z.csv", "--interval", "1.5", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    header, data = read_csv(tmp_path / "z.csv")
+    t, pos, n = (data[:, header.index(c)] for c in ["time", "pos", "changes"])
+    reused, recomputed = (data[-1, header.index(c)] for c in ["reused", "recomputed"])
+    steps = int(summary(proc)["steps"])
+    assert 0.9 * steps <= reused <= steps and recomputed > 0
+    changes = np.flatnonzero(np.diff(n) == 1)
+    np.testing.assert_allclose(t[changes], [0.25, 0.75, 1.25], atol=1e-7)
+    assert np.all(np.abs(pos[changes]) < 1e-6) and n[-1] == 3
+
+
 def test_zero_crossing_events(builder, tmp_path):
     exe = builder.model_exe("bouncing")
     proc = run_exe(exe, "-o", "b.csv", cwd=tmp_path)
