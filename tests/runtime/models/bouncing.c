@@ -5,6 +5,7 @@
  * reinit, and duplicate output rows at events. First impact at t1 = sqrt(2 h0 / g).
  */
 #include "hlc_rt.h"
+#include "no_time_events.h"
 
 static const hlc_var_info states[] = {
   {"ball.h", "height", "m", HLC_TYPE_REAL, 0},
@@ -52,16 +53,6 @@ static int event_update(hlc_data *d, hlc_real t, hlc_real *x) {
   }
   rhs(d, t, x, d->xdot);
   hlc_rel_state(d, 0, -x[0], fabs(x[0]), 1);
-  return 0;
-}
-
-static int next_time_event(hlc_data *d, hlc_real t) {
-  (void)d; (void)t;
-  return 0;
-}
-
-static int check(hlc_data *d, hlc_real t) {
-  (void)d; (void)t;
   return 0;
 }
 

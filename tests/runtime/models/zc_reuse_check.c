@@ -10,6 +10,7 @@
  * as generated crossing functions read reals, changes at t = (k + 1/2) / 2 for w = 2 pi.
  */
 #include "hlc_rt.h"
+#include "no_time_events.h"
 
 static const hlc_var_info states[] = {
   {"pos_state", NULL, "m", HLC_TYPE_REAL, 0},
@@ -74,16 +75,6 @@ static int event_update(hlc_data *d, hlc_real t, hlc_real *x) {
   }
   rhs(d, t, x, d->xdot);
   hlc_rel_state(d, 0, d->v[POS], fabs(d->v[POS]), 1);
-  return 0;
-}
-
-static int next_time_event(hlc_data *d, hlc_real t) {
-  (void)d; (void)t;
-  return 0;
-}
-
-static int check(hlc_data *d, hlc_real t) {
-  (void)d; (void)t;
   return 0;
 }
 
