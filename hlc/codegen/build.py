@@ -5,8 +5,8 @@ Recipe (runtime/README.md):
 1. The runtime (``runtime/src``) is compiled once per (runtime sources, compiler, flags,
    SUNDIALS) into a cached ``libhlcrt.a`` (PIC, without ``main``) plus ``main_exe.o``.
 2. The generated files are compiled in parallel (``os.cpu_count()`` jobs) with ``-O1``
-   (toolchain.md §3: about 2x faster to compile than -O2 at the same speed) and ``-fPIC``, so
-   the same objects link into both artifacts.
+   (toolchain.md §3: about 2x faster to compile than -O2 at the same speed) plus
+   ``-fstrict-aliasing``, and ``-fPIC``, so the same objects link into both artifacts.
 3. Link the executable (objects + main_exe.o + runtime + SUNDIALS/KLU static libs) and the
    shared library for cffi (runtime whole-archived, SUNDIALS symbols hidden).
 
@@ -36,7 +36,11 @@ from hlc.diagnostics import error
 REPO = Path(hlc.__file__).resolve().parents[1]
 RUNTIME = REPO / "runtime"
 RUNTIME_CFLAGS = ("-std=c11", "-O2", "-fPIC")
-MODEL_CFLAGS = ("-std=c11", "-O1", "-fPIC")
+# -fstrict-aliasing (on from -O2, not at -O1): the generated code accesses its arrays only as
+# what they are, and knowing that lets gcc keep values in registers across stores -- the
+# aircraft's runs 3 % faster, the same results to the bit, no slower to compile
+# (bench/README.md, session 9)
+MODEL_CFLAGS = ("-std=c11", "-O1", "-fstrict-aliasing", "-fPIC")
 COLD_CFLAGS = ("-O0",)  # files of run-once code (their first lines hold COLD_MARKER)
 EXE_NAME, SHARED_NAME = "model", "libmodel.so"
 
