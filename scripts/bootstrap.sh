@@ -3,7 +3,9 @@
 #
 #   1. install the missing apt packages (only those missing; sudo when not root),
 #   2. create .venv/ with `pip install -e '.[test]'` (versions pinned in pyproject.toml),
-#   3. obtain an optimized SUNDIALS (scripts/sundials.sh) and record it in .venv/sundials.json.
+#   3. obtain an optimized SUNDIALS (scripts/sundials.sh) and record it in .venv/sundials.json,
+#   4. unpack SUNDIALS 7.x headers (PyPI's sundials4py wheel, cached per machine) for the test
+#      that compiles the runtime against 7.x too; offline, a warning and that test skips.
 #
 # Idempotent and fast on re-run: every step has a stamp under .venv/.stamps/ that records what it
 # was built from (pyproject.toml hash, script hash); a step whose stamp matches is skipped.
@@ -113,6 +115,17 @@ then
 else
   bash "$ROOT/scripts/sundials.sh" --out "$VENV"
   stamp_set sundials "$sun_key"
+fi
+
+# ---------------------------------------------------------------------------------------------
+# 4. SUNDIALS 7.x headers (the runtime's C must compile against 6.x and 7.x)
+# ---------------------------------------------------------------------------------------------
+if stamp_ok sundials7 "$sun_key" && [[ -f "${XDG_CACHE_HOME:-$HOME/.cache}/hlc/sundials4py/.hlc-complete" ]]; then
+  log "sundials 7.x headers: present"
+elif bash "$ROOT/scripts/sundials.sh" --out "$VENV" --fetch-7x; then
+  stamp_set sundials7 "$sun_key"
+else
+  log "warning: no SUNDIALS 7.x headers (offline?): tests/runtime/test_sundials7.py will skip"
 fi
 
 log "done in $(( $(date +%s) - T0 )) s"

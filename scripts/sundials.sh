@@ -2,6 +2,8 @@
 # Obtain an optimized SUNDIALS for hlc and record where it is.
 #
 # usage: scripts/sundials.sh [--out DIR] [--method auto|debian-source|debian-dev|sundials4py] [--force]
+#        scripts/sundials.sh --fetch-7x   only unpack the sundials4py wheel (SUNDIALS 7.x headers
+#                                         for tests/runtime/test_sundials7.py) into the cache
 #
 # Methods, tried in this order by `auto` (the default; env HLC_SUNDIALS overrides):
 #   debian-source  Debian's `sundials` source package, fetched with `apt-get source` through a PRIVATE
@@ -27,12 +29,14 @@ ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 OUT="$ROOT/.venv"
 METHOD="${HLC_SUNDIALS:-auto}"
 FORCE=0
+FETCH_7X=0
 while (($#)); do
   case "$1" in
     --out) OUT="$2"; shift 2 ;;
     --method) METHOD="$2"; shift 2 ;;
     --force) FORCE=1; shift ;;
-    -h|--help) sed -n '2,25p' "${BASH_SOURCE[0]}"; exit 0 ;;
+    --fetch-7x) FETCH_7X=1; shift ;;
+    -h|--help) sed -n '2,27p' "${BASH_SOURCE[0]}"; exit 0 ;;
     *) echo "sundials.sh: unknown option $1" >&2; exit 2 ;;
   esac
 done
@@ -348,7 +352,8 @@ method_debian_dev() {
 # ---------------------------------------------------------------------------------------------
 # method: sundials4py (PyPI wheel; cp312-abi3 only, so fetched for --python-version 3.12 and unzipped)
 # ---------------------------------------------------------------------------------------------
-method_sundials4py() {
+# fetch_sundials4py: download and unpack the wheel into the cache (once), with the stubs
+fetch_sundials4py() {
   local dir="$CACHE/sundials4py"
   if [[ ! -f "$dir/.hlc-complete" || "$FORCE" == 1 ]]; then
     rm -rf "$dir"; mkdir -p "$dir/whl"
@@ -373,12 +378,21 @@ method_sundials4py() {
     rm -rf "$t"
     touch "$dir/.hlc-complete"
   fi
+}
+
+method_sundials4py() {
+  local dir="$CACHE/sundials4py"
+  fetch_sundials4py || return 1
   local ver; ver="$(ls "$dir/whl" | sed -n 's/^sundials4py-\([^-]*\)-.*/\1/p' | head -1)"
   write_info sundials4py "$ver" "$dir" "$dir/include" "$dir/lib" 0 1 0 "$dir/libhlc_s4py_stubs.a"
   smoke_test || { warn "smoke test failed for sundials4py"; return 1; }
 }
 
 # ---------------------------------------------------------------------------------------------
+if [[ "$FETCH_7X" == 1 ]]; then
+  fetch_sundials4py && log "SUNDIALS 7.x headers: $CACHE/sundials4py/include" && exit 0
+  exit 1
+fi
 case "$METHOD" in
   auto) order=(debian-source debian-dev sundials4py) ;;
   debian-source|debian-dev|sundials4py) order=("$METHOD") ;;

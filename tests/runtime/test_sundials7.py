@@ -1,6 +1,7 @@
 """The runtime's C compiles against SUNDIALS 7.x too (the brief: 6.x and 7.x). The build here
-uses 6.4.1; the 7.x headers come from the sundials4py wheel when scripts/sundials.sh has
-unpacked it on this machine (its cache), else the test is skipped."""
+uses 6.4.1; the 7.x headers come from the sundials4py wheel, which the bootstrap unpacks into
+the machine's cache (`scripts/sundials.sh --fetch-7x`); only where that failed (offline) is the
+test skipped."""
 
 from __future__ import annotations
 
@@ -22,7 +23,7 @@ def test_runtime_source_compiles_against_sundials_7(source):
     if shutil.which(CC) is None:
         pytest.skip(f"no C compiler ({CC})")
     if not (INCLUDE / "sundials" / "sundials_config.h").is_file():
-        pytest.skip("no SUNDIALS 7.x headers (scripts/sundials.sh --method sundials4py)")
+        pytest.skip("no SUNDIALS 7.x headers (scripts/sundials.sh --fetch-7x)")
     assert '"7.' in (INCLUDE / "sundials" / "sundials_config.h").read_text()
     proc = subprocess.run([CC, "-std=c11", "-O2", *WARN, "-fsyntax-only",
                            f"-I{RUNTIME / 'include'}", f"-I{INCLUDE}", "-DHLC_USE_CVODES=1",
