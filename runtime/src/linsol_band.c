@@ -4,9 +4,14 @@
  * A transmission is a chain or a tree of inertias and compliances, so its Jacobian becomes
  * narrowly banded once the states are ordered along it: reverse Cuthill-McKee (George & Liu,
  * "Computer Solution of Large Sparse Positive Definite Systems", 1981) on the symmetrized
- * pattern finds such an order. A band LU with partial pivoting (Golub & Van Loan, "Matrix
- * Computations", 4.3) then factors the permuted iteration matrix in O(n ml (ml + mu)) with no
- * symbolic analysis, and the solve permutes b and x. The states themselves keep the model's
+ * pattern finds such an order. A band LU (Golub & Van Loan, "Matrix Computations", 4.3) then
+ * factors the permuted iteration matrix in O(n ml (ml + mu)) with no symbolic analysis, and the
+ * solve permutes b and x. It first factors with the diagonal pivots and keeps that while the
+ * factors' growth is bounded (PIVOT_GROWTH): CVODE's I - gamma J of a transmission passes even
+ * where partial pivoting would exchange rows (a stiff spring's gamma k / J below the diagonal's
+ * 1; the Schur complement 1 + gamma d / J + gamma^2 k / J adds up positive terms), and then U
+ * keeps the upper bandwidth mu and the substitution has no data-dependent row exchanges: the
+ * drive chain 4 % faster (bench/README.md). Otherwise it factors again with partial pivoting. The states themselves keep the model's
  * order: only the linear solver sees the permutation. CVODE keeps the matrix as a
  * SUNBandMatrix (it scales and copies it); the factors are hlc's own row-major band with the
  * reciprocal pivots (no division in the substitution): faster than SUNDIALS' band solve and KLU
@@ -178,15 +183,23 @@ int hlc_rcm_order(int32_t n, const int32_t *colptr, const int32_t *rowind, int32
 static const hlc_real TINY = 1e-250;
 
 /* --------------------------------------------------------------------------------------------- */
-/* band LU with partial pivoting                                                                  */
+/* band LU: diagonal pivots where they pass the threshold, else partial pivoting                  */
 /* --------------------------------------------------------------------------------------------- */
+
+/* The factorization without row exchanges is kept if every product of a multiplier and an
+ * entry of its pivot row stays within PIVOT_GROWTH times A's largest entry: the factors' |L| |U|
+ * then bound the backward error as partial pivoting's would (Higham, "Accuracy and Stability
+ * of Numerical Algorithms", 9.3: |dA| <= gamma_n |L| |U|). */
+static const hlc_real PIVOT_GROWTH = 1e3;
 
 /* Row-major band storage of the factors: row i holds columns i - ml .. i + ml + mu (U gains up
  * to ml extra superdiagonals from the row swaps), R(i, j) at lu[i * w + j - i + ml]. */
 typedef struct band_lu {
   sunindextype n, ml, mu, w;
   hlc_real *lu, *rdiag;    /* the factors; 1 / U(k, k) */
-  sunindextype *piv;       /* the row swapped with k at step k */
+  sunindextype *piv;       /* the row swapped with k at step k (if exchanged) */
+  int exchanged;           /* the factors have row exchanges (partial pivoting) */
+  long factorizations, exchanges; /* counts: all, and those with row exchanges */
 } band_lu;
 
 /* Row i of the factors, indexed by column: row(f, i)[j] = R(i, j) for i - ml <= j <= i + ml + mu
@@ -199,8 +212,58 @@ static inline hlc_real *row(const band_lu *f, sunindextype i) {
 static sunindextype smin(sunindextype a, sunindextype b) { return a < b ? a : b; }
 static sunindextype smax(sunindextype a, sunindextype b) { return a > b ? a : b; }
 
-/* Factor the SUNBandMatrix A (P A = L U). Returns 0, or k + 1 if column k has no pivot. The
- * factors' fields are read into locals once: a store to piv[] could alias them otherwise. */
+/* Factor the SUNBandMatrix A (A = L U) with the diagonal pivots. Returns 0, or -1 at the first
+ * pivot below the threshold (or not finite): the caller then factors with partial pivoting. */
+static inline __attribute__((always_inline)) sunindextype factor_diagonal_w(band_lu *f,
+                                                                            SUNMatrix A,
+                                                                            sunindextype ml,
+                                                                            sunindextype mu) {
+  sunindextype n = f->n, w = f->w;
+  hlc_real *lu = f->lu, *rdiag = f->rdiag;
+#define RL(i) (lu + ((i) * (w - 1) + ml))
+  /* every cell this reads is copied from A (rows keep their band i - ml .. i + mu) */
+  hlc_real amax = 0;
+  for (sunindextype j = 0; j < n; j++) {
+    const sunrealtype *col = SM_COLUMN_B(A, j);
+    for (sunindextype i = smax(0, j - mu); i <= smin(n - 1, j + ml); i++) {
+      RL(i)[j] = col[i - j];
+      amax = fmax(amax, fabs(col[i - j]));
+    }
+  }
+  const hlc_real bound = PIVOT_GROWTH * amax;
+  for (sunindextype k = 0; k < n; k++) {
+    int interior = k + ml < n && k + mu < n;
+    sunindextype last = interior ? k + ml : smin(n - 1, k + ml);
+    sunindextype jend = interior ? k + mu : smin(n - 1, k + mu);
+    hlc_real *rk = RL(k), umax = fabs(rk[k]), lmax = 1.0;
+    if (!(umax > 0)) return -1; /* also NaN */
+    hlc_real rd = 1.0 / rk[k];
+    rdiag[k] = rd;
+#pragma GCC unroll 8
+    for (sunindextype j = k + 1; j <= jend; j++) {
+      hlc_real u = fabs(rk[j]);
+      umax = u > umax ? u : umax;
+    }
+#pragma GCC unroll 8
+    for (sunindextype i = k + 1; i <= last; i++) {
+      hlc_real *ri = RL(i), l = ri[k] * rd;
+      ri[k] = l;
+      if (l != 0) {
+        hlc_real a = fabs(l);
+        lmax = a > lmax ? a : lmax;
+#pragma GCC unroll 8
+        for (sunindextype j = k + 1; j <= jend; j++) ri[j] -= l * rk[j];
+      }
+    }
+    if (!(lmax * umax <= bound)) return -1; /* also for infinities and NaN */
+  }
+#undef RL
+  return 0;
+}
+
+/* Factor the SUNBandMatrix A with partial pivoting (P A = L U). Returns 0, or k + 1 if column
+ * k has no pivot. The factors' fields are read into locals once: a store to piv[] could alias
+ * them otherwise. */
 static inline __attribute__((always_inline)) sunindextype factor_w(band_lu *f, SUNMatrix A,
                                                                    sunindextype ml,
                                                                    sunindextype mu) {
@@ -247,11 +310,12 @@ static inline __attribute__((always_inline)) sunindextype factor_w(band_lu *f, S
   return 0;
 }
 
-/* factor_w with the widths as constants up to 4 each (the drive chain's are 3 + 2): its loops
- * unrolled, 3 % of the drive chain's run (bench/README.md) */
+/* The factorization with the widths as constants up to 4 each (the drive chain's are 3 + 2):
+ * its loops unrolled, 3 % of the drive chain's run (bench/README.md). Diagonal pivots first;
+ * partial pivoting where one fails the threshold. */
 #define WIDTHS_4(X, L) X(L, 0) X(L, 1) X(L, 2) X(L, 3) X(L, 4)
 #define PAIRS_4(X) WIDTHS_4(X, 0) WIDTHS_4(X, 1) WIDTHS_4(X, 2) WIDTHS_4(X, 3) WIDTHS_4(X, 4)
-static sunindextype band_factor(band_lu *f, SUNMatrix A) {
+static sunindextype factor_pivoting(band_lu *f, SUNMatrix A) {
   if (f->ml <= 4 && f->mu <= 4) switch (f->ml * 5 + f->mu) {
 #define FACTOR_CASE(L, U) case L * 5 + U: return factor_w(f, A, L, U);
       PAIRS_4(FACTOR_CASE)
@@ -259,26 +323,49 @@ static sunindextype band_factor(band_lu *f, SUNMatrix A) {
   return factor_w(f, A, f->ml, f->mu);
 }
 
+static sunindextype factor_diagonal(band_lu *f, SUNMatrix A) {
+  if (f->ml <= 4 && f->mu <= 4) switch (f->ml * 5 + f->mu) {
+#define DIAGONAL_CASE(L, U) case L * 5 + U: return factor_diagonal_w(f, A, L, U);
+      PAIRS_4(DIAGONAL_CASE)
+    }
+  return factor_diagonal_w(f, A, f->ml, f->mu);
+}
+
+static sunindextype band_factor(band_lu *f, SUNMatrix A) {
+  f->factorizations++;
+  f->exchanged = 0;
+  if (factor_diagonal(f, A) == 0) return 0;
+  f->exchanged = 1;
+  f->exchanges++;
+  return factor_pivoting(f, A);
+}
+
 /* The substitution with the widths as compile-time constants: its inner loops unrolled and
  * without bounds in the interior, the ends of the band by the general loop; the operations and
  * their order are the same for every width, so the results are bit-identical. */
 static inline __attribute__((always_inline)) void forward_w(const band_lu *f, hlc_real *b,
-                                                            sunindextype ml) {
+                                                            sunindextype ml, int swap) {
   sunindextype n = f->n, k = 0;
   for (; k + ml < n; k++) {
-    sunindextype p = f->piv[k];
-    hlc_real bk = b[p];
-    b[p] = b[k];
-    b[k] = bk;
+    hlc_real bk = b[k];
+    if (swap) {
+      sunindextype p = f->piv[k];
+      bk = b[p];
+      b[p] = b[k];
+      b[k] = bk;
+    }
 #pragma GCC unroll 8
     for (sunindextype i = k + 1; i <= k + ml; i++) b[i] -= R(f, i, k) * bk;
   }
   for (; k < n; k++) {
-    sunindextype p = f->piv[k];
-    hlc_real bk = b[p];
-    b[p] = b[k];
-    b[k] = bk;
-    for (sunindextype i = k + 1; i < n; i++) b[i] -= R(f, i, k) * bk;
+    hlc_real bk = b[k];
+    if (swap) {
+      sunindextype p = f->piv[k];
+      bk = b[p];
+      b[p] = b[k];
+      b[k] = bk;
+    }
+    for (sunindextype i = k + 1, end = smin(n - 1, k + ml); i <= end; i++) b[i] -= R(f, i, k) * bk;
   }
 }
 
@@ -300,15 +387,21 @@ static inline __attribute__((always_inline)) void backward_w(const band_lu *f, h
   }
 }
 
-/* b := A^-1 b with the factors (the widths as constants up to 8 each) */
+/* b := A^-1 b with the factors (the widths as constants up to 8 each; U's upper width is mu
+ * without row exchanges, ml + mu with them) */
 #define WIDTHS_8(X) X(0) X(1) X(2) X(3) X(4) X(5) X(6) X(7) X(8)
 static void band_substitute(const band_lu *f, hlc_real *b) {
-  sunindextype ml = f->ml, wu = f->ml + f->mu;
-#define FORWARD_CASE(W) case W: forward_w(f, b, W); break;
+  sunindextype ml = f->ml, wu = f->exchanged ? f->ml + f->mu : f->mu;
+#define FORWARD_CASE(W) case W: forward_w(f, b, W, 0); break;
+#define FORWARD_SWAP_CASE(W) case W: forward_w(f, b, W, 1); break;
 #define BACKWARD_CASE(W) case W: backward_w(f, b, W); break;
-  switch (ml) {
+  if (f->exchanged) switch (ml) {
+    WIDTHS_8(FORWARD_SWAP_CASE)
+    default: forward_w(f, b, ml, 1);
+  }
+  else switch (ml) {
     WIDTHS_8(FORWARD_CASE)
-    default: forward_w(f, b, ml);
+    default: forward_w(f, b, ml, 0);
   }
   switch (wu) {
     WIDTHS_8(BACKWARD_CASE)
@@ -378,6 +471,11 @@ static int band_solve(SUNLinearSolver S, SUNMatrix A, N_Vector x, N_Vector b, su
 }
 
 static sunindextype band_lastflag(SUNLinearSolver S) { return BAND(S)->last_flag; }
+
+void hlc_band_counts(SUNLinearSolver S, long *factorizations, long *exchanges) {
+  *factorizations = BAND(S)->f.factorizations;
+  *exchanges = BAND(S)->f.exchanges;
+}
 
 static int band_free(SUNLinearSolver S) {
   if (!S) return 0;

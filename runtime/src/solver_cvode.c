@@ -946,6 +946,12 @@ static int sim_finish(sim *s, int rc) {
     sink->end(sink->ctx, s->d, rc);
   }
   if (s->mem) CVodeFree(&s->mem);
+  if (s->LS && s->band) {
+    long all = 0, exchanged = 0;
+    hlc_band_counts(s->LS, &all, &exchanged);
+    hlc_log(s->d, HLC_LOG_INFO, "band linear solver: %ld factorizations, %ld with row exchanges",
+            all, exchanged);
+  }
   if (s->LS) SUNLinSolFree(s->LS);
   if (s->A) SUNMatDestroy(s->A);
   if (s->y) N_VDestroy(s->y);

@@ -163,10 +163,12 @@ def test_band_order_recovers_the_bandwidth_of_shuffled_chains_and_paths(builder,
 
 def test_band_lu_solves_every_width_to_rounding_level(builder, tmp_path):
     # linsol_band.c's factor and substitution (unrolled up to widths 4 + 4 and 8, general
-    # beyond) on random band matrices, with row swaps and permuted states
+    # beyond) on random band matrices: with and without row exchanges, permuted states, and
+    # transmission-like matrices that must keep their diagonal pivots
     proc = run_exe(builder.model_exe("band_check", internal=True), cwd=tmp_path)
     assert proc.returncode == 0, proc.stdout + proc.stderr
-    assert proc.stdout.startswith("ok 1815")
+    cases, exchanged = map(int, proc.stdout.split()[1:3])
+    assert cases == 2420 and 0 < exchanged < cases
 
 
 def test_vector_operations_match_sundials_bit_for_bit(builder, tmp_path):
