@@ -17,9 +17,9 @@ int hlc_rcm_order(int32_t n, const int32_t *colptr, const int32_t *rowind, int32
 
 /* A direct linear solver for CVODE working on the n x n band matrix A = P M P^T (a
  * SUNBandMatrix with the bandwidths ml, mu of hlc_rcm_order, filled by the caller's Jacobian
- * function through pinv): it factors A (band LU: diagonal pivots while the factors' growth is
- * bounded, else partial pivoting) and solves M x = b as A (P x) = P b. `perm` must outlive it.
- * NULL when out of memory. */
+ * function through pinv): it factors A (a twisted band LU with the diagonal pivots while the
+ * factors' growth is bounded, else partial pivoting) and solves M x = b as A (P x) = P b.
+ * `perm` must outlive it. NULL when out of memory. */
 SUNLinearSolver hlc_band_solver(sunindextype n, sunindextype ml, sunindextype mu,
                                 const int32_t *perm, SUNContext ctx);
 

@@ -6,12 +6,14 @@
  * "Computer Solution of Large Sparse Positive Definite Systems", 1981) on the symmetrized
  * pattern finds such an order. A band LU (Golub & Van Loan, "Matrix Computations", 4.3) then
  * factors the permuted iteration matrix in O(n ml (ml + mu)) with no symbolic analysis, and the
- * solve permutes b and x. It first factors with the diagonal pivots and keeps that while the
- * factors' growth is bounded (PIVOT_GROWTH): CVODE's I - gamma J of a transmission passes even
- * where partial pivoting would exchange rows (a stiff spring's gamma k / J below the diagonal's
- * 1; the Schur complement 1 + gamma d / J + gamma^2 k / J adds up positive terms), and then U
- * keeps the upper bandwidth mu and the substitution has no data-dependent row exchanges: the
- * drive chain 4 % faster (bench/README.md). Otherwise it factors again with partial pivoting. The states themselves keep the model's
+ * solve permutes b and x. It first factors with the diagonal pivots, from both ends at once
+ * (a twisted factorization: two independent chains of operations instead of one, which the
+ * latency-bound substitution runs nearly twice as fast), and keeps that while the factors'
+ * growth is bounded (PIVOT_GROWTH): CVODE's I - gamma J of a transmission passes even where
+ * partial pivoting would exchange rows (a stiff spring's gamma k / J below the diagonal's 1;
+ * the Schur complement 1 + gamma d / J + gamma^2 k / J adds up positive terms), and without
+ * row exchanges the factors keep the band and the substitution has no data-dependent swaps.
+ * Otherwise it factors again with partial pivoting (bench/README.md: drive chain). The states themselves keep the model's
  * order: only the linear solver sees the permutation. CVODE keeps the matrix as a
  * SUNBandMatrix (it scales and copies it); the factors are hlc's own row-major band with the
  * reciprocal pivots (no division in the substitution): faster than SUNDIALS' band solve and KLU
@@ -183,7 +185,7 @@ int hlc_rcm_order(int32_t n, const int32_t *colptr, const int32_t *rowind, int32
 static const hlc_real TINY = 1e-250;
 
 /* --------------------------------------------------------------------------------------------- */
-/* band LU: diagonal pivots where they pass the threshold, else partial pivoting                  */
+/* band LU: twisted with the diagonal pivots where the growth is bounded, else partial pivoting  */
 /* --------------------------------------------------------------------------------------------- */
 
 /* The factorization without row exchanges is kept if every product of a multiplier and an
@@ -198,7 +200,10 @@ typedef struct band_lu {
   sunindextype n, ml, mu, w;
   hlc_real *lu, *rdiag;    /* the factors; 1 / U(k, k) */
   sunindextype *piv;       /* the row swapped with k at step k (if exchanged) */
-  int exchanged;           /* the factors have row exchanges (partial pivoting) */
+  int exchanged;           /* partial pivoting's factors, else the twisted ones */
+  sunindextype m, m2;      /* twisted: the middle block's rows m .. m2-1 (m = 0: not used) */
+  hlc_real *s;             /* twisted: the middle block's dense LU (row-major) */
+  sunindextype *spiv;      /* and its row exchanges */
   long factorizations, exchanges; /* counts: all, and those with row exchanges */
 } band_lu;
 
@@ -212,14 +217,20 @@ static inline hlc_real *row(const band_lu *f, sunindextype i) {
 static sunindextype smin(sunindextype a, sunindextype b) { return a < b ? a : b; }
 static sunindextype smax(sunindextype a, sunindextype b) { return a > b ? a : b; }
 
-/* Factor the SUNBandMatrix A (A = L U) with the diagonal pivots. Returns 0, or -1 at the first
- * pivot below the threshold (or not finite): the caller then factors with partial pivoting. */
-static inline __attribute__((always_inline)) sunindextype factor_diagonal_w(band_lu *f,
-                                                                            SUNMatrix A,
-                                                                            sunindextype ml,
-                                                                            sunindextype mu) {
-  sunindextype n = f->n, w = f->w;
-  hlc_real *lu = f->lu, *rdiag = f->rdiag;
+/* Twisted factorization with the diagonal pivots ("burn at both ends"): the columns 0 .. m-1
+ * are eliminated downwards (A_TT = L U), the columns n-1 .. m2 upwards (A_BB = U' L', the
+ * multipliers above the diagonal), and the middle block m .. m2-1 (g = m2 - m = max(ml, mu), so
+ * that neither end touches the other's pivots) is left as the Schur complement S, factored
+ * densely with partial pivoting. Both ends run interleaved: two independent chains of
+ * dependent operations, in the factorization and in each substitution, where a plain LU has one
+ * (the substitution is latency bound: bench/README.md). Without row exchanges the fill stays
+ * inside the band, row i keeping columns i - ml .. i + mu. Returns 0, or -1 when a step lets
+ * the factors grow beyond PIVOT_GROWTH max|A| or a pivot is 0 or not finite. */
+static inline __attribute__((always_inline)) int factor_twisted_w(band_lu *f, SUNMatrix A,
+                                                                  sunindextype ml,
+                                                                  sunindextype mu) {
+  const sunindextype n = f->n, w = f->w, m = f->m, m2 = f->m2, g = m2 - m;
+  hlc_real *const lu = f->lu, *const rdiag = f->rdiag, *const s = f->s;
 #define RL(i) (lu + ((i) * (w - 1) + ml))
   /* every cell this reads is copied from A (rows keep their band i - ml .. i + mu) */
   hlc_real amax = 0;
@@ -231,31 +242,69 @@ static inline __attribute__((always_inline)) sunindextype factor_diagonal_w(band
     }
   }
   const hlc_real bound = PIVOT_GROWTH * amax;
-  for (sunindextype k = 0; k < n; k++) {
-    int interior = k + ml < n && k + mu < n;
-    sunindextype last = interior ? k + ml : smin(n - 1, k + ml);
-    sunindextype jend = interior ? k + mu : smin(n - 1, k + mu);
-    hlc_real *rk = RL(k), umax = fabs(rk[k]), lmax = 1.0;
-    if (!(umax > 0)) return -1; /* also NaN */
-    hlc_real rd = 1.0 / rk[k];
-    rdiag[k] = rd;
+  for (sunindextype t = 0; t < n - m2; t++) {
+    if (t < m) { /* top: column k, rows k+1 .. k+ml, columns k+1 .. k+mu (all inside) */
+      const sunindextype k = t;
+      hlc_real *rk = RL(k), umax = fabs(rk[k]), lmax = 1.0;
+      if (!(umax > 0)) return -1; /* also NaN */
+      const hlc_real rd = 1.0 / rk[k];
+      rdiag[k] = rd;
 #pragma GCC unroll 8
-    for (sunindextype j = k + 1; j <= jend; j++) {
-      hlc_real u = fabs(rk[j]);
-      umax = u > umax ? u : umax;
-    }
+      for (sunindextype j = k + 1; j <= k + mu; j++) umax = fabs(rk[j]) > umax ? fabs(rk[j]) : umax;
 #pragma GCC unroll 8
-    for (sunindextype i = k + 1; i <= last; i++) {
-      hlc_real *ri = RL(i), l = ri[k] * rd;
-      ri[k] = l;
-      if (l != 0) {
-        hlc_real a = fabs(l);
-        lmax = a > lmax ? a : lmax;
+      for (sunindextype i = k + 1; i <= k + ml; i++) {
+        hlc_real *ri = RL(i), l = ri[k] * rd;
+        ri[k] = l;
+        if (l != 0) {
+          lmax = fabs(l) > lmax ? fabs(l) : lmax;
 #pragma GCC unroll 8
-        for (sunindextype j = k + 1; j <= jend; j++) ri[j] -= l * rk[j];
+          for (sunindextype j = k + 1; j <= k + mu; j++) ri[j] -= l * rk[j];
+        }
       }
+      if (!(lmax * umax <= bound)) return -1; /* also for infinities and NaN */
     }
-    if (!(lmax * umax <= bound)) return -1; /* also for infinities and NaN */
+    { /* bottom: column k, rows k-mu .. k-1, columns k-ml .. k-1 (all inside) */
+      const sunindextype k = n - 1 - t;
+      hlc_real *rk = RL(k), umax = fabs(rk[k]), lmax = 1.0;
+      if (!(umax > 0)) return -1;
+      const hlc_real rd = 1.0 / rk[k];
+      rdiag[k] = rd;
+#pragma GCC unroll 8
+      for (sunindextype j = k - ml; j < k; j++) umax = fabs(rk[j]) > umax ? fabs(rk[j]) : umax;
+#pragma GCC unroll 8
+      for (sunindextype i = k - mu; i < k; i++) {
+        hlc_real *ri = RL(i), l = ri[k] * rd;
+        ri[k] = l;
+        if (l != 0) {
+          lmax = fabs(l) > lmax ? fabs(l) : lmax;
+#pragma GCC unroll 8
+          for (sunindextype j = k - ml; j < k; j++) ri[j] -= l * rk[j];
+        }
+      }
+      if (!(lmax * umax <= bound)) return -1;
+    }
+  }
+  /* the middle block S (row-major g x g, its band part), LU with partial pivoting */
+  for (sunindextype a = 0; a < g; a++)
+    for (sunindextype c = 0; c < g; c++)
+      s[a * g + c] = c - a <= mu && a - c <= ml ? RL(m + a)[m + c] : 0.0;
+  for (sunindextype k = 0; k < g; k++) {
+    sunindextype p = k;
+    for (sunindextype a = k + 1; a < g; a++)
+      if (fabs(s[a * g + k]) > fabs(s[p * g + k])) p = a;
+    f->spiv[k] = p;
+    if (!(fabs(s[p * g + k]) > 0) || !isfinite(s[p * g + k])) return -1;
+    if (p != k) /* the rows' remaining columns only: the multipliers stay where they were */
+      for (sunindextype c = k; c < g; c++) {
+        hlc_real x = s[k * g + c];
+        s[k * g + c] = s[p * g + c];
+        s[p * g + c] = x;
+      }
+    for (sunindextype a = k + 1; a < g; a++) {
+      hlc_real l = s[a * g + k] / s[k * g + k];
+      s[a * g + k] = l;
+      for (sunindextype c = k + 1; c < g; c++) s[a * g + c] -= l * s[k * g + c];
+    }
   }
 #undef RL
   return 0;
@@ -323,18 +372,18 @@ static sunindextype factor_pivoting(band_lu *f, SUNMatrix A) {
   return factor_w(f, A, f->ml, f->mu);
 }
 
-static sunindextype factor_diagonal(band_lu *f, SUNMatrix A) {
+static int factor_twisted(band_lu *f, SUNMatrix A) {
   if (f->ml <= 4 && f->mu <= 4) switch (f->ml * 5 + f->mu) {
-#define DIAGONAL_CASE(L, U) case L * 5 + U: return factor_diagonal_w(f, A, L, U);
-      PAIRS_4(DIAGONAL_CASE)
+#define TWISTED_CASE(L, U) case L * 5 + U: return factor_twisted_w(f, A, L, U);
+      PAIRS_4(TWISTED_CASE)
     }
-  return factor_diagonal_w(f, A, f->ml, f->mu);
+  return factor_twisted_w(f, A, f->ml, f->mu);
 }
 
 static sunindextype band_factor(band_lu *f, SUNMatrix A) {
   f->factorizations++;
   f->exchanged = 0;
-  if (factor_diagonal(f, A) == 0) return 0;
+  if (f->m > 0 && factor_twisted(f, A) == 0) return 0;
   f->exchanged = 1;
   f->exchanges++;
   return factor_pivoting(f, A);
@@ -344,27 +393,21 @@ static sunindextype band_factor(band_lu *f, SUNMatrix A) {
  * without bounds in the interior, the ends of the band by the general loop; the operations and
  * their order are the same for every width, so the results are bit-identical. */
 static inline __attribute__((always_inline)) void forward_w(const band_lu *f, hlc_real *b,
-                                                            sunindextype ml, int swap) {
+                                                            sunindextype ml) {
   sunindextype n = f->n, k = 0;
   for (; k + ml < n; k++) {
-    hlc_real bk = b[k];
-    if (swap) {
-      sunindextype p = f->piv[k];
-      bk = b[p];
-      b[p] = b[k];
-      b[k] = bk;
-    }
+    sunindextype p = f->piv[k];
+    hlc_real bk = b[p];
+    b[p] = b[k];
+    b[k] = bk;
 #pragma GCC unroll 8
     for (sunindextype i = k + 1; i <= k + ml; i++) b[i] -= R(f, i, k) * bk;
   }
   for (; k < n; k++) {
-    hlc_real bk = b[k];
-    if (swap) {
-      sunindextype p = f->piv[k];
-      bk = b[p];
-      b[p] = b[k];
-      b[k] = bk;
-    }
+    sunindextype p = f->piv[k];
+    hlc_real bk = b[p];
+    b[p] = b[k];
+    b[k] = bk;
     for (sunindextype i = k + 1, end = smin(n - 1, k + ml); i <= end; i++) b[i] -= R(f, i, k) * bk;
   }
 }
@@ -387,26 +430,92 @@ static inline __attribute__((always_inline)) void backward_w(const band_lu *f, h
   }
 }
 
-/* b := A^-1 b with the factors (the widths as constants up to 8 each; U's upper width is mu
- * without row exchanges, ml + mu with them) */
+/* b := A^-1 b with partial pivoting's factors (the widths as constants up to 8 each) */
 #define WIDTHS_8(X) X(0) X(1) X(2) X(3) X(4) X(5) X(6) X(7) X(8)
-static void band_substitute(const band_lu *f, hlc_real *b) {
-  sunindextype ml = f->ml, wu = f->exchanged ? f->ml + f->mu : f->mu;
-#define FORWARD_CASE(W) case W: forward_w(f, b, W, 0); break;
-#define FORWARD_SWAP_CASE(W) case W: forward_w(f, b, W, 1); break;
+static void substitute_pivoting(const band_lu *f, hlc_real *b) {
+  sunindextype ml = f->ml, wu = f->ml + f->mu;
+#define FORWARD_CASE(W) case W: forward_w(f, b, W); break;
 #define BACKWARD_CASE(W) case W: backward_w(f, b, W); break;
-  if (f->exchanged) switch (ml) {
-    WIDTHS_8(FORWARD_SWAP_CASE)
-    default: forward_w(f, b, ml, 1);
-  }
-  else switch (ml) {
+  switch (ml) {
     WIDTHS_8(FORWARD_CASE)
-    default: forward_w(f, b, ml, 0);
+    default: forward_w(f, b, ml);
   }
   switch (wu) {
     WIDTHS_8(BACKWARD_CASE)
     default: backward_w(f, b, wu);
   }
+}
+
+/* b := A^-1 b with the twisted factors: both ends' multipliers (down from the top, up from the
+ * bottom, interleaved), the middle block, then both ends' triangular solves outwards from it
+ * (again interleaved; by columns, so that each chain is one multiply-subtract per row). */
+static inline __attribute__((always_inline)) void twisted_w(const band_lu *f, hlc_real *b,
+                                                            sunindextype ml, sunindextype mu) {
+  const sunindextype n = f->n, m = f->m, m2 = f->m2, g = m2 - m;
+  const hlc_real *s = f->s;
+  for (sunindextype t = 0; t < n - m2; t++) {
+    if (t < m) {
+      const sunindextype k = t;
+      const hlc_real bk = b[k];
+#pragma GCC unroll 8
+      for (sunindextype i = k + 1; i <= k + ml; i++) b[i] -= R(f, i, k) * bk;
+    }
+    const sunindextype k = n - 1 - t;
+    const hlc_real bk = b[k];
+#pragma GCC unroll 8
+    for (sunindextype i = k - mu; i < k; i++) b[i] -= R(f, i, k) * bk;
+  }
+  hlc_real *bm = b + m; /* S x = P b on the middle rows */
+  for (sunindextype k = 0; k < g; k++) {
+    sunindextype p = f->spiv[k];
+    hlc_real bk = bm[p];
+    bm[p] = bm[k];
+    bm[k] = bk;
+    for (sunindextype a = k + 1; a < g; a++) bm[a] -= s[a * g + k] * bk;
+  }
+  for (sunindextype k = g - 1; k >= 0; k--) {
+    hlc_real x = bm[k];
+    for (sunindextype c = k + 1; c < g; c++) x -= s[k * g + c] * bm[c];
+    bm[k] = x / s[k * g + k];
+  }
+  for (sunindextype c = m; c < m2; c++) { /* the middle's columns out of both ends' rows */
+    const hlc_real xc = b[c];
+    for (sunindextype i = smax(0, c - mu); i < m; i++) b[i] -= R(f, i, c) * xc;
+    for (sunindextype i = m2, end = smin(n - 1, c + ml); i <= end; i++) b[i] -= R(f, i, c) * xc;
+  }
+  sunindextype t = 0;
+  for (; t < m - mu && m2 + t + ml < n; t++) { /* both interior */
+    const sunindextype k = m - 1 - t, q = m2 + t;
+    const hlc_real xk = b[k] * f->rdiag[k], xq = b[q] * f->rdiag[q];
+    b[k] = xk;
+    b[q] = xq;
+#pragma GCC unroll 8
+    for (sunindextype i = k - 1; i >= k - mu; i--) b[i] -= R(f, i, k) * xk;
+#pragma GCC unroll 8
+    for (sunindextype i = q + 1; i <= q + ml; i++) b[i] -= R(f, i, q) * xq;
+  }
+  for (sunindextype k = m - 1 - t; k >= 0; k--) { /* the rest of the top, with bounds */
+    const hlc_real xk = b[k] * f->rdiag[k];
+    b[k] = xk;
+    for (sunindextype i = k - 1, end = smax(0, k - mu); i >= end; i--) b[i] -= R(f, i, k) * xk;
+  }
+  for (sunindextype q = m2 + t; q < n; q++) { /* and of the bottom */
+    const hlc_real xq = b[q] * f->rdiag[q];
+    b[q] = xq;
+    for (sunindextype i = q + 1, end = smin(n - 1, q + ml); i <= end; i++) b[i] -= R(f, i, q) * xq;
+  }
+}
+
+static void band_substitute(const band_lu *f, hlc_real *b) {
+  if (f->exchanged) {
+    substitute_pivoting(f, b);
+    return;
+  }
+  if (f->ml <= 4 && f->mu <= 4) switch (f->ml * 5 + f->mu) {
+#define TWISTED_SOLVE_CASE(L, U) case L * 5 + U: twisted_w(f, b, L, U); return;
+      PAIRS_4(TWISTED_SOLVE_CASE)
+    }
+  twisted_w(f, b, f->ml, f->mu);
 }
 
 /* --------------------------------------------------------------------------------------------- */
@@ -484,6 +593,8 @@ static int band_free(SUNLinearSolver S) {
     free(c->f.lu);
     free(c->f.rdiag);
     free(c->f.piv);
+    free(c->f.s);
+    free(c->f.spiv);
     free(c->b);
     free(c);
     S->content = NULL;
@@ -517,8 +628,15 @@ SUNLinearSolver hlc_band_solver(sunindextype n, sunindextype ml, sunindextype mu
   c->f.lu = malloc(sizeof(hlc_real) * (size_t)n * (size_t)c->f.w);
   c->f.rdiag = malloc(sizeof(hlc_real) * (size_t)n);
   c->f.piv = malloc(sizeof(sunindextype) * (size_t)n);
+  /* the twisted factorization's split: a middle block of g = max(ml, mu) rows, two ends of
+   * at least one row each (else partial pivoting only) */
+  sunindextype g = ml > mu ? ml : mu;
+  c->f.m = n >= g + 2 ? (n - g) / 2 : 0;
+  c->f.m2 = c->f.m + g;
+  c->f.s = malloc(sizeof(hlc_real) * (size_t)(g * g + 1));
+  c->f.spiv = malloc(sizeof(sunindextype) * (size_t)(g + 1));
   c->b = malloc(sizeof(hlc_real) * (size_t)n);
-  if (!c->f.lu || !c->f.rdiag || !c->f.piv || !c->b) {
+  if (!c->f.lu || !c->f.rdiag || !c->f.piv || !c->f.s || !c->f.spiv || !c->b) {
     band_free(S);
     return NULL;
   }

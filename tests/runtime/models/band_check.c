@@ -3,7 +3,8 @@
  * general ones, ones with zero diagonal entries (which need row exchanges), ones with a random
  * permutation of the states, and products L0 U0 of band factors with multipliers up to 8 (like
  * a stiff transmission's iteration matrix: partial pivoting would exchange rows, while the
- * diagonal pivots give back L0 and U0, whose growth is bounded: they must be kept). The
+ * diagonal pivots give back L0 and U0, whose growth is bounded: the twisted factorization
+ * must keep them wherever the matrix has room for it). The
  * residual |M x - b| must be at the rounding level of a backward-stable LU. Prints
  * "ok <cases> <factorizations with row exchanges>" or the first failures, exits 1 on any. */
 #include <math.h>
@@ -76,7 +77,8 @@ int main(void) {
             hlc_band_counts(S, &all, &ex);
             exchanged += ex;
             if (variant == 1) zero_diagonal_exchanged += ex;
-            if (variant == 3 && ex != 0 && bad++ < 5)
+            /* the twisted factorization needs a middle block of max(ml, mu) rows and two ends */
+            if (variant == 3 && n >= (l > u ? l : u) + 2 && ex != 0 && bad++ < 5)
               printf("n %d ml %d mu %d variant 3: row exchanges despite bounded growth\n", n, ml, mu);
             /* M x = b in the permuted numbering: sum_j A(k, j) x[perm[j]] = b[perm[k]] */
             double res = 0, anorm = 0, xnorm = 0;
@@ -87,7 +89,7 @@ int main(void) {
               xnorm = fmax(xnorm, fabs(NV_Ith_S(x, k)));
             }
             if (!(res <= 1e-12 * (anorm * xnorm + 1.0)) && bad++ < 5)
-              printf("n %d ml %d mu %d variant %d: residual %g\n", n, ml, mu, variant, res);
+              printf("n %d ml %d mu %d variant %d: residual %g (exchanges %ld)\n", n, ml, mu, variant, res, ex);
           }
           N_VDestroy(x), N_VDestroy(b);
           SUNLinSolFree(S), SUNMatDestroy(A);
