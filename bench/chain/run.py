@@ -365,8 +365,10 @@ def verdicts(results: list[dict]) -> str:
             out.append(f"N={r['n']}: hlc vs CasADi {ratio:.2f}x "
                        f"({'met' if ratio >= 1.0 else 'NOT met'}, goal: hlc no slower)")
         if r["n"] == GOAL_BUILD_N:
-            bt = r["build"]["build_total"]
-            out.append(f"N={r['n']}: build {bt:.1f} s cold "
+            # what a user waits for: `build_model` into an empty cache, the runtime library
+            # compiling beside the front end (the staged "build total" runs them in sequence)
+            bt = r["build"]["cold_e2e"]
+            out.append(f"N={r['n']}: build {bt:.1f} s cold end to end "
                        f"({'met' if bt < GOAL_BUILD_SECONDS else 'NOT met'}, goal < 15 s)")
     return "\n".join(out)
 

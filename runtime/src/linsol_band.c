@@ -238,7 +238,7 @@ static inline __attribute__((always_inline)) int factor_twisted_w(band_lu *f, SU
     const sunrealtype *col = SM_COLUMN_B(A, j);
     for (sunindextype i = smax(0, j - mu); i <= smin(n - 1, j + ml); i++) {
       RL(i)[j] = col[i - j];
-      amax = fmax(amax, fabs(col[i - j]));
+      amax = fabs(col[i - j]) > amax ? fabs(col[i - j]) : amax; /* not fmax: a libm call */
     }
   }
   const hlc_real bound = PIVOT_GROWTH * amax;
@@ -448,19 +448,49 @@ static void substitute_pivoting(const band_lu *f, hlc_real *b) {
 
 /* b := A^-1 b with the twisted factors: both ends' multipliers (down from the top, up from the
  * bottom, interleaved), the middle block, then both ends' triangular solves outwards from it
- * (again interleaved; by columns, so that each chain is one multiply-subtract per row). */
+ * (again interleaved; by columns, so that each chain is one multiply-subtract per row). Each
+ * chain carries the rows it is updating (its step's row and the next ml or mu) in registers
+ * while no other step touches them, so that a step does not wait for the previous one's stores
+ * (the rows next to the middle block and to the ends are done in memory); the operations and
+ * their order per row are the same either way. */
+#define WINDOW_MAX 8
+/* one step of a chain: x = the window's first row (times the pivot's reciprocal in the
+ * triangular solves), the next `width` rows (at k + dir*j) less their coefficient times x,
+ * shifted down, and the row after them loaded */
+#define CHAIN_STEP(win, k, dir, width, scale)                                        \
+  do {                                                                               \
+    const hlc_real x_ = (win)[0] * (scale);                                          \
+    b[k] = x_;                                                                       \
+    _Pragma("GCC unroll 8") for (sunindextype j_ = 1; j_ <= (width); j_++)           \
+      (win)[j_ - 1] = (win)[j_] - R(f, (k) + (dir) * j_, k) * x_;                   \
+    (win)[width] = b[(k) + (dir) * ((width) + 1)];                                   \
+  } while (0)
+
 static inline __attribute__((always_inline)) void twisted_w(const band_lu *f, hlc_real *b,
                                                             sunindextype ml, sunindextype mu) {
   const sunindextype n = f->n, m = f->m, m2 = f->m2, g = m2 - m;
-  const hlc_real *s = f->s;
-  for (sunindextype t = 0; t < n - m2; t++) {
-    if (t < m) {
-      const sunindextype k = t;
-      const hlc_real bk = b[k];
+  const hlc_real *s = f->s, *rdiag = f->rdiag;
+  const int windows = ml <= WINDOW_MAX && mu <= WINDOW_MAX;
+  hlc_real wt[WINDOW_MAX + 1] = {0}, wb[WINDOW_MAX + 1] = {0};
+  /* forward: windows for the top's steps k < m - ml and the bottom's k > m2 + mu - 1 */
+  sunindextype nt = windows && m > ml ? m - ml : 0, nb = windows && n - m2 > mu ? n - m2 - mu : 0;
+  for (sunindextype j = 0; nt > 0 && j <= ml; j++) wt[j] = b[j];
+  for (sunindextype j = 0; nb > 0 && j <= mu; j++) wb[j] = b[n - 1 - j];
+  sunindextype t = 0;
+  for (; t < nt && t < nb; t++) {
+    CHAIN_STEP(wt, t, 1, ml, 1.0);
+    CHAIN_STEP(wb, n - 1 - t, -1, mu, 1.0);
+  }
+  for (sunindextype u = t; u < nt; u++) CHAIN_STEP(wt, u, 1, ml, 1.0);
+  for (sunindextype u = t; u < nb; u++) CHAIN_STEP(wb, n - 1 - u, -1, mu, 1.0);
+  for (sunindextype j = 0; nt > 0 && j < ml; j++) b[nt + j] = wt[j];
+  for (sunindextype j = 0; nb > 0 && j < mu; j++) b[n - 1 - nb - j] = wb[j];
+  for (sunindextype k = nt; k < m; k++) { /* the top's last steps, into the middle rows */
+    const hlc_real bk = b[k];
 #pragma GCC unroll 8
-      for (sunindextype i = k + 1; i <= k + ml; i++) b[i] -= R(f, i, k) * bk;
-    }
-    const sunindextype k = n - 1 - t;
+    for (sunindextype i = k + 1; i <= k + ml; i++) b[i] -= R(f, i, k) * bk;
+  }
+  for (sunindextype k = n - 1 - nb; k >= m2; k--) { /* and the bottom's */
     const hlc_real bk = b[k];
 #pragma GCC unroll 8
     for (sunindextype i = k - mu; i < k; i++) b[i] -= R(f, i, k) * bk;
@@ -483,28 +513,31 @@ static inline __attribute__((always_inline)) void twisted_w(const band_lu *f, hl
     for (sunindextype i = smax(0, c - mu); i < m; i++) b[i] -= R(f, i, c) * xc;
     for (sunindextype i = m2, end = smin(n - 1, c + ml); i <= end; i++) b[i] -= R(f, i, c) * xc;
   }
-  sunindextype t = 0;
-  for (; t < m - mu && m2 + t + ml < n; t++) { /* both interior */
-    const sunindextype k = m - 1 - t, q = m2 + t;
-    const hlc_real xk = b[k] * f->rdiag[k], xq = b[q] * f->rdiag[q];
-    b[k] = xk;
-    b[q] = xq;
-#pragma GCC unroll 8
-    for (sunindextype i = k - 1; i >= k - mu; i--) b[i] -= R(f, i, k) * xk;
-#pragma GCC unroll 8
-    for (sunindextype i = q + 1; i <= q + ml; i++) b[i] -= R(f, i, q) * xq;
+  /* backward: windows for the top's columns k > mu and the bottom's q < n - 1 - ml */
+  nt = windows && m - 1 > mu ? m - 1 - mu : 0;
+  nb = windows && n - 1 - ml > m2 ? n - 1 - ml - m2 : 0;
+  for (sunindextype j = 0; nt > 0 && j <= mu; j++) wt[j] = b[m - 1 - j];
+  for (sunindextype j = 0; nb > 0 && j <= ml; j++) wb[j] = b[m2 + j];
+  for (t = 0; t < nt && t < nb; t++) {
+    CHAIN_STEP(wt, m - 1 - t, -1, mu, rdiag[m - 1 - t]);
+    CHAIN_STEP(wb, m2 + t, 1, ml, rdiag[m2 + t]);
   }
-  for (sunindextype k = m - 1 - t; k >= 0; k--) { /* the rest of the top, with bounds */
-    const hlc_real xk = b[k] * f->rdiag[k];
+  for (sunindextype u = t; u < nt; u++) CHAIN_STEP(wt, m - 1 - u, -1, mu, rdiag[m - 1 - u]);
+  for (sunindextype u = t; u < nb; u++) CHAIN_STEP(wb, m2 + u, 1, ml, rdiag[m2 + u]);
+  for (sunindextype j = 0; nt > 0 && j < mu; j++) b[m - 1 - nt - j] = wt[j];
+  for (sunindextype j = 0; nb > 0 && j < ml; j++) b[m2 + nb + j] = wb[j];
+  for (sunindextype k = m - 1 - nt; k >= 0; k--) { /* the rest of the top, with bounds */
+    const hlc_real xk = b[k] * rdiag[k];
     b[k] = xk;
     for (sunindextype i = k - 1, end = smax(0, k - mu); i >= end; i--) b[i] -= R(f, i, k) * xk;
   }
-  for (sunindextype q = m2 + t; q < n; q++) { /* and of the bottom */
-    const hlc_real xq = b[q] * f->rdiag[q];
+  for (sunindextype q = m2 + nb; q < n; q++) { /* and of the bottom */
+    const hlc_real xq = b[q] * rdiag[q];
     b[q] = xq;
     for (sunindextype i = q + 1, end = smin(n - 1, q + ml); i <= end; i++) b[i] -= R(f, i, q) * xq;
   }
 }
+#undef CHAIN_STEP
 
 static void band_substitute(const band_lu *f, hlc_real *b) {
   if (f->exchanged) {
