@@ -310,13 +310,12 @@ static inline __attribute__((always_inline)) int factor_twisted_w(band_lu *f, SU
   return 0;
 }
 
-/* Factor the SUNBandMatrix A with partial pivoting (P A = L U). Returns 0, or k + 1 if column
- * k has no pivot. The factors' fields are read into locals once: a store to piv[] could alias
- * them otherwise. */
-static inline __attribute__((always_inline)) sunindextype factor_w(band_lu *f, SUNMatrix A,
-                                                                   sunindextype ml,
-                                                                   sunindextype mu) {
-  sunindextype n = f->n, w = f->w, *piv = f->piv;
+/* The fallback: factor the SUNBandMatrix A with partial pivoting (P A = L U; U gains up to ml
+ * superdiagonals). Returns 0, or k + 1 if column k has no pivot. The factors' fields are read
+ * into locals once: a store to piv[] could alias them otherwise. */
+static sunindextype factor_pivoting(band_lu *f, SUNMatrix A) {
+  const sunindextype n = f->n, w = f->w, ml = f->ml, mu = f->mu;
+  sunindextype *piv = f->piv;
   hlc_real *lu = f->lu, *rdiag = f->rdiag;
 #define RL(i) (lu + ((i) * (w - 1) + ml))
   memset(lu, 0, sizeof(hlc_real) * (size_t)n * (size_t)w);
@@ -325,11 +324,8 @@ static inline __attribute__((always_inline)) sunindextype factor_w(band_lu *f, S
     for (sunindextype i = smax(0, j - mu); i <= smin(n - 1, j + ml); i++) RL(i)[j] = col[i - j];
   }
   for (sunindextype k = 0; k < n; k++) {
-    int interior = k + ml + mu < n;
-    sunindextype last = interior ? k + ml : smin(n - 1, k + ml);
-    sunindextype jend = interior ? k + ml + mu : n - 1, p = k;
+    sunindextype last = smin(n - 1, k + ml), jend = smin(n - 1, k + ml + mu), p = k;
     hlc_real best = fabs(RL(k)[k]);
-#pragma GCC unroll 8
     for (sunindextype i = k + 1; i <= last; i++)
       if (fabs(RL(i)[k]) > best) best = fabs(RL(i)[k]), p = i;
     piv[k] = p;
@@ -337,7 +333,6 @@ static inline __attribute__((always_inline)) sunindextype factor_w(band_lu *f, S
     hlc_real *rk = RL(k);
     if (p != k) {
       hlc_real *rp = RL(p);
-#pragma GCC unroll 8
       for (sunindextype j = k; j <= jend; j++) {
         hlc_real t = rk[j];
         rk[j] = rp[j];
@@ -346,12 +341,10 @@ static inline __attribute__((always_inline)) sunindextype factor_w(band_lu *f, S
     }
     hlc_real rd = 1.0 / rk[k];
     rdiag[k] = rd;
-#pragma GCC unroll 8
     for (sunindextype i = k + 1; i <= last; i++) {
       hlc_real *ri = RL(i), l = ri[k] * rd;
       ri[k] = l;
       if (l != 0)
-#pragma GCC unroll 8
         for (sunindextype j = k + 1; j <= jend; j++) ri[j] -= l * rk[j];
     }
   }
@@ -359,90 +352,21 @@ static inline __attribute__((always_inline)) sunindextype factor_w(band_lu *f, S
   return 0;
 }
 
-/* The factorization with the widths as constants up to 4 each (the drive chain's are 3 + 2):
- * its loops unrolled, 3 % of the drive chain's run (bench/README.md). Diagonal pivots first;
- * partial pivoting where one fails the threshold. */
-#define WIDTHS_4(X, L) X(L, 0) X(L, 1) X(L, 2) X(L, 3) X(L, 4)
-#define PAIRS_4(X) WIDTHS_4(X, 0) WIDTHS_4(X, 1) WIDTHS_4(X, 2) WIDTHS_4(X, 3) WIDTHS_4(X, 4)
-static sunindextype factor_pivoting(band_lu *f, SUNMatrix A) {
-  if (f->ml <= 4 && f->mu <= 4) switch (f->ml * 5 + f->mu) {
-#define FACTOR_CASE(L, U) case L * 5 + U: return factor_w(f, A, L, U);
-      PAIRS_4(FACTOR_CASE)
-    }
-  return factor_w(f, A, f->ml, f->mu);
-}
-
-static int factor_twisted(band_lu *f, SUNMatrix A) {
-  if (f->ml <= 4 && f->mu <= 4) switch (f->ml * 5 + f->mu) {
-#define TWISTED_CASE(L, U) case L * 5 + U: return factor_twisted_w(f, A, L, U);
-      PAIRS_4(TWISTED_CASE)
-    }
-  return factor_twisted_w(f, A, f->ml, f->mu);
-}
-
-static sunindextype band_factor(band_lu *f, SUNMatrix A) {
-  f->factorizations++;
-  f->exchanged = 0;
-  if (f->m > 0 && factor_twisted(f, A) == 0) return 0;
-  f->exchanged = 1;
-  f->exchanges++;
-  return factor_pivoting(f, A);
-}
-
-/* The substitution with the widths as compile-time constants: its inner loops unrolled and
- * without bounds in the interior, the ends of the band by the general loop; the operations and
- * their order are the same for every width, so the results are bit-identical. */
-static inline __attribute__((always_inline)) void forward_w(const band_lu *f, hlc_real *b,
-                                                            sunindextype ml) {
-  sunindextype n = f->n, k = 0;
-  for (; k + ml < n; k++) {
-    sunindextype p = f->piv[k];
-    hlc_real bk = b[p];
-    b[p] = b[k];
-    b[k] = bk;
-#pragma GCC unroll 8
-    for (sunindextype i = k + 1; i <= k + ml; i++) b[i] -= R(f, i, k) * bk;
-  }
-  for (; k < n; k++) {
+/* b := A^-1 b with partial pivoting's factors; U by columns: x[k], then its column out of the
+ * rows above (the chain from one row to the next is one multiply-subtract) */
+static void substitute_pivoting(const band_lu *f, hlc_real *b) {
+  const sunindextype n = f->n, ml = f->ml, wu = f->ml + f->mu;
+  for (sunindextype k = 0; k < n; k++) {
     sunindextype p = f->piv[k];
     hlc_real bk = b[p];
     b[p] = b[k];
     b[k] = bk;
     for (sunindextype i = k + 1, end = smin(n - 1, k + ml); i <= end; i++) b[i] -= R(f, i, k) * bk;
   }
-}
-
-/* by columns of U: x[k], then its column out of the rows above, the next row's first (the
- * chain from one row to the next is one multiply-subtract, not the whole row's dot product) */
-static inline __attribute__((always_inline)) void backward_w(const band_lu *f, hlc_real *b,
-                                                             sunindextype wu) {
-  sunindextype k = f->n - 1;
-  for (; k >= wu; k--) {
+  for (sunindextype k = n - 1; k >= 0; k--) {
     hlc_real xk = b[k] * f->rdiag[k];
     b[k] = xk;
-#pragma GCC unroll 8
-    for (sunindextype i = k - 1; i >= k - wu; i--) b[i] -= row(f, i)[k] * xk;
-  }
-  for (; k >= 0; k--) {
-    hlc_real xk = b[k] * f->rdiag[k];
-    b[k] = xk;
-    for (sunindextype i = k - 1; i >= 0; i--) b[i] -= row(f, i)[k] * xk;
-  }
-}
-
-/* b := A^-1 b with partial pivoting's factors (the widths as constants up to 8 each) */
-#define WIDTHS_8(X) X(0) X(1) X(2) X(3) X(4) X(5) X(6) X(7) X(8)
-static void substitute_pivoting(const band_lu *f, hlc_real *b) {
-  sunindextype ml = f->ml, wu = f->ml + f->mu;
-#define FORWARD_CASE(W) case W: forward_w(f, b, W); break;
-#define BACKWARD_CASE(W) case W: backward_w(f, b, W); break;
-  switch (ml) {
-    WIDTHS_8(FORWARD_CASE)
-    default: forward_w(f, b, ml);
-  }
-  switch (wu) {
-    WIDTHS_8(BACKWARD_CASE)
-    default: backward_w(f, b, wu);
+    for (sunindextype i = k - 1, end = smax(0, k - wu); i >= end; i--) b[i] -= R(f, i, k) * xk;
   }
 }
 
@@ -539,14 +463,36 @@ static inline __attribute__((always_inline)) void twisted_w(const band_lu *f, hl
 }
 #undef CHAIN_STEP
 
+/* The twisted factorization and substitution with the widths as constants up to 3 each (the
+ * drive chain's are 3 + 2): their loops unrolled, the windows in registers. (Up to 4 each, the
+ * runtime's compile took 2.6 s more for this file.) */
+#define WIDTHS_3(X, L) X(L, 0) X(L, 1) X(L, 2) X(L, 3)
+#define PAIRS_3(X) WIDTHS_3(X, 0) WIDTHS_3(X, 1) WIDTHS_3(X, 2) WIDTHS_3(X, 3)
+static int factor_twisted(band_lu *f, SUNMatrix A) {
+  if (f->ml <= 3 && f->mu <= 3) switch (f->ml * 4 + f->mu) {
+#define TWISTED_CASE(L, U) case L * 4 + U: return factor_twisted_w(f, A, L, U);
+      PAIRS_3(TWISTED_CASE)
+    }
+  return factor_twisted_w(f, A, f->ml, f->mu);
+}
+
+static sunindextype band_factor(band_lu *f, SUNMatrix A) {
+  f->factorizations++;
+  f->exchanged = 0;
+  if (f->m > 0 && factor_twisted(f, A) == 0) return 0;
+  f->exchanged = 1;
+  f->exchanges++;
+  return factor_pivoting(f, A);
+}
+
 static void band_substitute(const band_lu *f, hlc_real *b) {
   if (f->exchanged) {
     substitute_pivoting(f, b);
     return;
   }
-  if (f->ml <= 4 && f->mu <= 4) switch (f->ml * 5 + f->mu) {
-#define TWISTED_SOLVE_CASE(L, U) case L * 5 + U: twisted_w(f, b, L, U); return;
-      PAIRS_4(TWISTED_SOLVE_CASE)
+  if (f->ml <= 3 && f->mu <= 3) switch (f->ml * 4 + f->mu) {
+#define TWISTED_SOLVE_CASE(L, U) case L * 4 + U: twisted_w(f, b, L, U); return;
+      PAIRS_3(TWISTED_SOLVE_CASE)
     }
   twisted_w(f, b, f->ml, f->mu);
 }
