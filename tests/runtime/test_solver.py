@@ -191,6 +191,11 @@ def test_auto_takes_the_band_solver_for_a_narrow_sparse_model(builder, tmp_path)
     assert m, proc.stdout
     iters, setups = int(m.group(1)), int(m.group(2))
     assert iters >= int(summary(proc)["steps"]) and setups >= int(summary(proc)["jac"]) > 0
+    # every setup factors the band matrix, and a chain's I - gamma J keeps its diagonal
+    # pivots (the twisted LU: no fallback to partial pivoting)
+    m = re.search(r"band linear solver: (\d+) factorizations, (\d+) with row exchanges",
+                  proc.stderr)
+    assert m and int(m.group(1)) == setups and int(m.group(2)) == 0, proc.stderr
     dense = run_exe(builder.model_exe("first"), "-o", "f.csv", cwd=tmp_path)
     assert summary(dense)["linsol"] == "dense"  # a dense descriptor keeps the dense solver
 
