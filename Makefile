@@ -2,8 +2,9 @@
 #   make test     bootstrap (once), then run the whole pytest suite (tests/)
 #   make demo     bootstrap (once), then run $(DEMO)
 #   make bootstrap / make sundials / make bench-sundials / make clean / make distclean
-# The bootstrap (scripts/bootstrap.sh) installs missing apt packages, creates .venv/ and builds
-# or finds SUNDIALS; its stamp is redone when pyproject.toml or the scripts change.
+# The bootstrap (scripts/bootstrap.sh) installs missing apt packages, creates .venv/, builds
+# or finds SUNDIALS and unpacks the 7.x headers for the compatibility test; its stamp is redone
+# when pyproject.toml or the scripts change.
 SHELL := /bin/bash
 VENV := .venv
 PY := $(VENV)/bin/python
