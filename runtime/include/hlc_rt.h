@@ -584,10 +584,9 @@ typedef struct hlc_jac_groups {
  * group's columns (0 elsewhere), run the segments it reaches (they write dxdot = J * seed), and
  * scatter the entries into jac (CSC values of the model's pattern when `sparse`, else
  * column-major n x n). A skipped segment that ran for an earlier group has its cells zeroed
- * first: ran[s] (n_segments doubles of d->work, zero-initialised like the cells) is 1 while
- * segment s's cells may hold values (up to 4,096 segments, a bit mask of it visits only the
- * segments a group runs or zeroes). seed and dxdot are n doubles each. Returns 0 or the
- * tangent's error code. */
+ * first: `ran` (n_segments doubles of d->work, zero-initialised like the cells) holds a bit
+ * mask of the segments whose cells may hold values. seed and dxdot are n doubles each.
+ * Returns 0 or the tangent's error code. */
 int hlc_jacobian_forward(hlc_eval *e, const hlc_model *m, const hlc_jac_groups *groups,
                          hlc_real *seed, const hlc_real *dxdot, hlc_real *ran, hlc_real *jac,
                          int sparse);

@@ -12,11 +12,19 @@
 
 #include "hlc_rt.h"
 
-/* Models with up to MASK_WORDS * 64 tangent segments track which segments' cells hold values
- * in a bit mask, so that a group visits only the segments it runs or must zero (the LRX-350
- * aircraft: 134 groups x 413 segments, ~25 segment runs per Jacobian); larger ones test every
- * segment. The cells are the same either way: zeroed before any later segment reads them. */
-enum { MASK_WORDS = 64 };
+/* The segments whose cells may hold values, as a bit mask kept in `ran` (n_segments doubles,
+ * zero-initialised: at least (n_segments + 63) / 64 words; memcpy, not a cast, for the
+ * aliasing rules): a group visits only the segments it runs or must zero (the LRX-350
+ * aircraft: 134 groups x 413 segments, ~25 segment runs per Jacobian). */
+static uint64_t held_word(const hlc_real *ran, size_t q) {
+  uint64_t v;
+  memcpy(&v, (const char *)ran + q * sizeof v, sizeof v);
+  return v;
+}
+
+static void set_held_word(hlc_real *ran, size_t q, uint64_t v) {
+  memcpy((char *)ran + q * sizeof v, &v, sizeof v);
+}
 
 int hlc_jacobian_forward(hlc_eval *e, const hlc_model *m, const hlc_jac_groups *groups,
                          hlc_real *seed, const hlc_real *dxdot, hlc_real *ran, hlc_real *jac,
@@ -24,46 +32,23 @@ int hlc_jacobian_forward(hlc_eval *e, const hlc_model *m, const hlc_jac_groups *
   const int32_t n = m->n_states, ns = groups->n_segments;
   const size_t words = ((size_t)ns + 63) / 64;
   hlc_real *const w = (hlc_real *)e->d->work;
-  const int masks = ns > 0 && words <= MASK_WORDS;
-  uint64_t held[MASK_WORDS]; /* bit s: ran[s] != 0 */
-  if (masks) {
-    memset(held, 0, sizeof(uint64_t) * words);
-    for (int32_t s = 0; s < ns; s++)
-      if (ran[s] != 0.0) held[s / 64] |= (uint64_t)1 << (s % 64);
-  }
   memset(seed, 0, sizeof(hlc_real) * (size_t)n);
   for (int32_t g = 0; g < groups->n_groups; g++) {
     const int32_t a = groups->start[g], b = groups->start[g + 1];
-    const uint64_t *active = ns > 0 ? groups->active + (size_t)g * words : NULL;
+    const uint64_t *active = words ? groups->active + (size_t)g * words : NULL;
     for (int32_t k = a; k < b; k++) seed[groups->cols[k]] = 1.0;
     int rc = 0;
-    if (masks) {
-      for (size_t q = 0; q < words; q++) /* the cells of the segments this group skips */
-        for (uint64_t stale = held[q] & ~active[q]; stale != 0; stale &= stale - 1) {
-          const int32_t s = (int32_t)(q * 64) + __builtin_ctzll(stale);
-          for (int32_t c = groups->cell_start[s]; c < groups->cell_start[s + 1]; c++)
-            w[groups->cells[c]] = 0.0;
-          ran[s] = 0.0;
-        }
-      for (size_t q = 0; q < words && rc == 0; q++) {
-        held[q] = active[q];
-        for (uint64_t run = active[q]; run != 0 && rc == 0; run &= run - 1) {
-          const int32_t s = (int32_t)(q * 64) + __builtin_ctzll(run);
-          ran[s] = 1.0; /* before the call: a failing segment may have written some cells */
-          rc = groups->segments[s](e);
-        }
+    for (size_t q = 0; q < words; q++) /* zero the cells of the segments this group skips */
+      for (uint64_t stale = held_word(ran, q) & ~active[q]; stale != 0; stale &= stale - 1) {
+        const int32_t s = (int32_t)(q * 64) + __builtin_ctzll(stale);
+        for (int32_t c = groups->cell_start[s]; c < groups->cell_start[s + 1]; c++)
+          w[groups->cells[c]] = 0.0;
       }
-    } else {
-      for (int32_t s = 0; s < ns && rc == 0; s++) {
-        if ((active[s / 64] >> (s % 64)) & 1u) {
-          ran[s] = 1.0;
-          rc = groups->segments[s](e);
-        } else if (ran[s] != 0.0) {
-          for (int32_t c = groups->cell_start[s]; c < groups->cell_start[s + 1]; c++)
-            w[groups->cells[c]] = 0.0;
-          ran[s] = 0.0;
-        }
-      }
+    for (size_t q = 0; q < words && rc == 0; q++) {
+      /* held before the calls: a failing segment may have written some cells */
+      set_held_word(ran, q, active[q]);
+      for (uint64_t run = active[q]; run != 0 && rc == 0; run &= run - 1)
+        rc = groups->segments[(int32_t)(q * 64) + __builtin_ctzll(run)](e);
     }
     for (int32_t k = a; k < b; k++) seed[groups->cols[k]] = 0.0;
     if (rc != 0) return rc;
