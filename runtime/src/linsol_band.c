@@ -217,6 +217,49 @@ static inline hlc_real *row(const band_lu *f, sunindextype i) {
 static sunindextype smin(sunindextype a, sunindextype b) { return a < b ? a : b; }
 static sunindextype smax(sunindextype a, sunindextype b) { return a > b ? a : b; }
 
+/* A's band into the factors' rows (row i: columns i - ml .. i + mu); returns max|A| */
+static inline __attribute__((always_inline)) hlc_real copy_band(band_lu *f, SUNMatrix A,
+                                                                 sunindextype ml,
+                                                                 sunindextype mu) {
+  const sunindextype n = f->n;
+  hlc_real amax = 0;
+  for (sunindextype j = 0; j < n; j++) {
+    const sunrealtype *col = SM_COLUMN_B(A, j);
+    for (sunindextype i = smax(0, j - mu); i <= smin(n - 1, j + ml); i++) {
+      R(f, i, j) = col[i - j];
+      amax = fabs(col[i - j]) > amax ? fabs(col[i - j]) : amax; /* not fmax: a libm call */
+    }
+  }
+  return amax;
+}
+
+/* One elimination step with the diagonal pivot k, towards dir (+1: the rows below and columns
+ * right of it, -1: the rows above and columns left): the `rows` rows k + dir .. k + dir*rows
+ * get their multipliers (in column k) and lose them times the pivot row's `cols` entries.
+ * Returns 0, or -1 if the pivot is 0 or NaN or the step lets the factors grow beyond bound. */
+static inline __attribute__((always_inline)) int eliminate(band_lu *f, sunindextype k,
+                                                           sunindextype dir, sunindextype rows,
+                                                           sunindextype cols, hlc_real bound) {
+  hlc_real *rk = row(f, k), umax = fabs(rk[k]), lmax = 1.0;
+  if (!(umax > 0)) return -1; /* also NaN */
+  const hlc_real rd = 1.0 / rk[k];
+  f->rdiag[k] = rd;
+#pragma GCC unroll 8
+  for (sunindextype c = 1; c <= cols; c++)
+    umax = fabs(rk[k + dir * c]) > umax ? fabs(rk[k + dir * c]) : umax;
+#pragma GCC unroll 8
+  for (sunindextype r = 1; r <= rows; r++) {
+    hlc_real *ri = row(f, k + dir * r), l = ri[k] * rd;
+    ri[k] = l;
+    if (l != 0) {
+      lmax = fabs(l) > lmax ? fabs(l) : lmax;
+#pragma GCC unroll 8
+      for (sunindextype c = 1; c <= cols; c++) ri[k + dir * c] -= l * rk[k + dir * c];
+    }
+  }
+  return lmax * umax <= bound ? 0 : -1; /* also for infinities and NaN */
+}
+
 /* Twisted factorization with the diagonal pivots ("burn at both ends"): the columns 0 .. m-1
  * are eliminated downwards (A_TT = L U), the columns n-1 .. m2 upwards (A_BB = U' L', the
  * multipliers above the diagonal), and the middle block m .. m2-1 (g = m2 - m = max(ml, mu), so
@@ -229,61 +272,15 @@ static sunindextype smax(sunindextype a, sunindextype b) { return a > b ? a : b;
 static inline __attribute__((always_inline)) int factor_twisted_w(band_lu *f, SUNMatrix A,
                                                                   sunindextype ml,
                                                                   sunindextype mu) {
-  const sunindextype n = f->n, w = f->w, m = f->m, m2 = f->m2, g = m2 - m;
-  hlc_real *const lu = f->lu, *const rdiag = f->rdiag, *const s = f->s;
-#define RL(i) (lu + ((i) * (w - 1) + ml))
-  /* every cell this reads is copied from A (rows keep their band i - ml .. i + mu) */
-  hlc_real amax = 0;
-  for (sunindextype j = 0; j < n; j++) {
-    const sunrealtype *col = SM_COLUMN_B(A, j);
-    for (sunindextype i = smax(0, j - mu); i <= smin(n - 1, j + ml); i++) {
-      RL(i)[j] = col[i - j];
-      amax = fabs(col[i - j]) > amax ? fabs(col[i - j]) : amax; /* not fmax: a libm call */
-    }
-  }
-  const hlc_real bound = PIVOT_GROWTH * amax;
+  const sunindextype n = f->n, m = f->m, m2 = f->m2, g = m2 - m;
+  hlc_real *const s = f->s;
+  /* every cell the steps read is copied from A (all of them inside the band) */
+  const hlc_real bound = PIVOT_GROWTH * copy_band(f, A, ml, mu);
   for (sunindextype t = 0; t < n - m2; t++) {
-    if (t < m) { /* top: column k, rows k+1 .. k+ml, columns k+1 .. k+mu (all inside) */
-      const sunindextype k = t;
-      hlc_real *rk = RL(k), umax = fabs(rk[k]), lmax = 1.0;
-      if (!(umax > 0)) return -1; /* also NaN */
-      const hlc_real rd = 1.0 / rk[k];
-      rdiag[k] = rd;
-#pragma GCC unroll 8
-      for (sunindextype j = k + 1; j <= k + mu; j++) umax = fabs(rk[j]) > umax ? fabs(rk[j]) : umax;
-#pragma GCC unroll 8
-      for (sunindextype i = k + 1; i <= k + ml; i++) {
-        hlc_real *ri = RL(i), l = ri[k] * rd;
-        ri[k] = l;
-        if (l != 0) {
-          lmax = fabs(l) > lmax ? fabs(l) : lmax;
-#pragma GCC unroll 8
-          for (sunindextype j = k + 1; j <= k + mu; j++) ri[j] -= l * rk[j];
-        }
-      }
-      if (!(lmax * umax <= bound)) return -1; /* also for infinities and NaN */
-    }
-    { /* bottom: column k, rows k-mu .. k-1, columns k-ml .. k-1 (all inside) */
-      const sunindextype k = n - 1 - t;
-      hlc_real *rk = RL(k), umax = fabs(rk[k]), lmax = 1.0;
-      if (!(umax > 0)) return -1;
-      const hlc_real rd = 1.0 / rk[k];
-      rdiag[k] = rd;
-#pragma GCC unroll 8
-      for (sunindextype j = k - ml; j < k; j++) umax = fabs(rk[j]) > umax ? fabs(rk[j]) : umax;
-#pragma GCC unroll 8
-      for (sunindextype i = k - mu; i < k; i++) {
-        hlc_real *ri = RL(i), l = ri[k] * rd;
-        ri[k] = l;
-        if (l != 0) {
-          lmax = fabs(l) > lmax ? fabs(l) : lmax;
-#pragma GCC unroll 8
-          for (sunindextype j = k - ml; j < k; j++) ri[j] -= l * rk[j];
-        }
-      }
-      if (!(lmax * umax <= bound)) return -1;
-    }
+    if (t < m && eliminate(f, t, 1, ml, mu, bound) != 0) return -1;
+    if (eliminate(f, n - 1 - t, -1, mu, ml, bound) != 0) return -1;
   }
+#define RL(i) row(f, (i))
   /* the middle block S (row-major g x g, its band part), LU with partial pivoting */
   for (sunindextype a = 0; a < g; a++)
     for (sunindextype c = 0; c < g; c++)
@@ -318,11 +315,8 @@ static sunindextype factor_pivoting(band_lu *f, SUNMatrix A) {
   sunindextype *piv = f->piv;
   hlc_real *lu = f->lu, *rdiag = f->rdiag;
 #define RL(i) (lu + ((i) * (w - 1) + ml))
-  memset(lu, 0, sizeof(hlc_real) * (size_t)n * (size_t)w);
-  for (sunindextype j = 0; j < n; j++) {
-    const sunrealtype *col = SM_COLUMN_B(A, j);
-    for (sunindextype i = smax(0, j - mu); i <= smin(n - 1, j + ml); i++) RL(i)[j] = col[i - j];
-  }
+  memset(lu, 0, sizeof(hlc_real) * (size_t)n * (size_t)w); /* the row swaps widen U */
+  copy_band(f, A, ml, mu);
   for (sunindextype k = 0; k < n; k++) {
     sunindextype last = smin(n - 1, k + ml), jend = smin(n - 1, k + ml + mu), p = k;
     hlc_real best = fabs(RL(k)[k]);
