@@ -225,7 +225,14 @@ static int jac_values(sim *s, sunrealtype t, N_Vector y, N_Vector fy, hlc_real *
  * the +20 degC extension's first second 7.9 -> 7.0 s (bench/README.md). Once Newton has failed
  * to converge since the last fresh factorization (`klu_fresh`, set by linsys_sparse), the next
  * setup pivots afresh: the stale pivots that made Newton fail at the drive's stop in 7073580
- * (which kept the first factorization's pivots for the whole run) cannot persist. */
+ * (which kept the first factorization's pivots for the whole run) cannot persist.
+ * Row scaling only where pivots are chosen: a factorization with fixed pivots of the matrix
+ * with its rows scaled by powers of two gives exactly the solutions of the unscaled one, and
+ * KLU's division by each row's largest magnitude only adds a rounding. So the refactorizations
+ * neither scale nor check the matrix (KLU's scale -1: its scaling pass and the divisions were
+ * 6 % of the -20 degC extension); fresh factorizations scale, for the pivot choice. This setup
+ * is SUNLinSolSetup_KLU's otherwise, condition check included. */
+enum { KLU_ROW_MAX = 2 }; /* KLU's default scaling: each row by its largest magnitude */
 #if defined(SUNDIALS_INT64_T)
 typedef SuiteSparse_long klu_index; /* what sun_klu_* take for sunindextype */
 #else
@@ -234,17 +241,29 @@ typedef int klu_index;
 static int klu_setup_keep_pivots(SUNLinearSolver S, SUNMatrix A) {
   SUNLinearSolverContent_KLU c = (SUNLinearSolverContent_KLU)S->content;
   sim *s = c->common.user_data;
-  if (!(c->first_factorize && c->symbolic)) return SUNLinSolSetup_KLU(S, A);
-  if (c->numeric && !s->klu_fresh) {
-    c->first_factorize = 0;
-    return SUNLinSolSetup_KLU(S, A);
+  c->common.scale = KLU_ROW_MAX;
+  if (!c->symbolic) return SUNLinSolSetup_KLU(S, A); /* the analysis and a first factorization */
+  klu_index *ap = (klu_index *)SUNSparseMatrix_IndexPointers(A);
+  klu_index *ai = (klu_index *)SUNSparseMatrix_IndexValues(A);
+  sunrealtype *ax = SUNSparseMatrix_Data(A);
+  int refactor = c->numeric && !(c->first_factorize && s->klu_fresh);
+  c->first_factorize = 0;
+  if (refactor) {
+    c->common.scale = -1;
+    int ok = sun_klu_refactor(ap, ai, ax, c->symbolic, c->numeric, &c->common);
+    c->common.scale = KLU_ROW_MAX;
+    if (!ok || !sun_klu_rcond(c->symbolic, c->numeric, &c->common))
+      return c->last_flag = SUNLS_PACKAGE_FAIL_REC;
+    /* SUNDIALS' condition check: pivot afresh once the factors may be ill-conditioned */
+    const sunrealtype small = pow(SUN_UNIT_ROUNDOFF, 2.0 / 3.0);
+    if (c->common.rcond >= small) return c->last_flag = 0;
+    if (!sun_klu_condest(ap, ax, c->symbolic, c->numeric, &c->common))
+      return c->last_flag = SUNLS_PACKAGE_FAIL_REC;
+    if (c->common.condest <= 1 / small) return c->last_flag = 0;
   }
   if (c->numeric) sun_klu_free_numeric(&c->numeric, &c->common);
-  c->numeric = sun_klu_factor((klu_index *)SUNSparseMatrix_IndexPointers(A),
-                              (klu_index *)SUNSparseMatrix_IndexValues(A),
-                              SUNSparseMatrix_Data(A), c->symbolic, &c->common);
+  c->numeric = sun_klu_factor(ap, ai, ax, c->symbolic, &c->common);
   if (!c->numeric) return c->last_flag = SUNLS_PACKAGE_FAIL_UNREC;
-  c->first_factorize = 0;
   s->klu_fresh = 0;
   return c->last_flag = 0;
 }
