@@ -28,7 +28,7 @@ from hlc.passes.structural.consistency import StructuralSingularity
 from hlc.passes.structural.graph import ProblemBuilder
 from hlc.passes.structural.pipeline import analyze
 from hlc.passes.structural.tearing import GreedyTearing
-from hlc.passes.symbolic.calculus import (diff, fold_piecewise, linear_coefficients, linear_system,
+from hlc.passes.symbolic.calculus import (diff, linear_coefficients, linear_system,
                                           solve_linear, time_derivative)
 from hlc.passes.symbolic.to_dae import TIME
 
@@ -308,7 +308,6 @@ def _mixed(block: AlgebraicLoop, m: _Model, label: str, tear: bool) -> list[P.Bl
     lin = linear_system(exprs, unknowns)
     if lin is not None:
         matrix, rhs = lin
-        matrix = [fold_piecewise(a) for a in matrix]  # (1 - Piecewise((0, c), (0, True)))
         n = len(unknowns)
         switches = [[not a.free_symbols.isdisjoint(m.modes) for a in matrix[i * n:(i + 1) * n]]
                     for i in range(n)]
@@ -356,7 +355,7 @@ def _torn_mixed(block: AlgebraicLoop, m: _Model, whole: P.LinearSystem) -> list[
     lin = None if reduced is None else linear_system(reduced, tears)
     if lin is None:
         return None
-    matrix = [fold_piecewise(a) for a in lin[0]]
+    matrix = lin[0]
     constant = m.modes | m.params
     if any(not (a.free_symbols <= constant) for a in matrix):
         return None

@@ -6,7 +6,8 @@ import symengine as se
 
 from helpers import ROOT, flatten_source
 from hlc.driver import front_end
-from hlc.passes.symbolic.calculus import diff, linear_system, solve_linear, time_derivative
+from hlc.passes.symbolic.calculus import (diff, linear_coefficients, linear_system, solve_linear,
+                                          time_derivative)
 from hlc.passes.symbolic.to_dae import to_dae
 
 
@@ -76,3 +77,15 @@ def test_solve_and_linear_tools():
     assert str(diff(se.Abs(x), x)) == "Piecewise((1, 0 <= x), (-1, True))"
     assert time_derivative(x * y, lambda s: se.Symbol(f"der({s})")) == \
         se.Symbol("der(x)") * y + x * se.Symbol("der(y)")
+
+
+def test_piecewise_coefficients_that_agree_make_an_equation_solvable():
+    x, y = se.symbols("x y")
+    c = se.Lt(y, 0)
+    r = se.Piecewise((x - y, c), (x + y, se.true))  # d r / d x = Piecewise((1, c), (1, True))
+    assert linear_coefficients(r, [x]) == {x: 1}
+    sol = solve_linear(r, x)
+    assert [sol.xreplace({y: v}) for v in (-2, 3)] == [-2, -3]
+    assert linear_system([r], [x]) == ([1], [-r.xreplace({x: 0})])
+    # coefficients that differ between the branches stay unsolvable by assignment
+    assert solve_linear(se.Piecewise((x - y, c), (2 * x, se.true)), x) is None

@@ -83,12 +83,20 @@ def split(expr: Expr, var: Any) -> tuple[Expr, Expr]:
     return (expr, se.Integer(0)) if var in expr.free_symbols else (se.Integer(0), expr)
 
 
+def _coefficient(expr: Expr, var: Any) -> Expr:
+    """d expr / d var with every Piecewise whose branches agree folded: the derivative of an
+    if-expression leaves ``Piecewise((0, c), (0, True))`` behind (MSL's backlash and loss
+    equations, `initial()` branches), which made unknowns with the coefficient 1 look
+    unsolvable -- the aircraft had 938 linear systems instead of 218, most of them 1 x 1."""
+    return fold_piecewise(diff(expr, var))
+
+
 def coefficient(expr: Expr, var: Any) -> tuple[Expr, Expr] | None:
     """(a, b) with ``expr == a*var + b`` and `a` free of var, or None if not linear."""
     dep, rest = split(expr, var)
     if dep == 0:
         return None
-    a = diff(dep, var)
+    a = _coefficient(dep, var)
     if a == 0 or var in a.free_symbols or _has_piecewise(a):
         return None
     return a, rest + dep.xreplace({var: se.Integer(0)})
@@ -106,7 +114,7 @@ def linear_coefficients(expr: Expr, variables: Iterable[Any]) -> dict[Any, Expr]
         dep = [t for t, fs in zip(terms, symbols) if var in fs]
         if not dep:
             continue
-        a = diff(se.Add(*dep), var)
+        a = _coefficient(se.Add(*dep), var)
         if a != 0 and var not in a.free_symbols and not _has_piecewise(a):
             out[var] = a
     return out
@@ -137,7 +145,7 @@ def linear_system(residuals: Iterable[Expr], unknowns: list[Any]
     for r in residuals:
         dep_terms, rest = _split_many(r, uset)
         for u in unknowns:
-            a = diff(dep_terms, u) if u in dep_terms.free_symbols else se.Integer(0)
+            a = _coefficient(dep_terms, u) if u in dep_terms.free_symbols else se.Integer(0)
             if depends_on(a, uset):  # (a piecewise coefficient in known quantities is fine)
                 return None
             rows.append(a)
