@@ -33,6 +33,7 @@ import symengine as se
 
 from hlc.codegen.lower import Storage
 from hlc.ir.plan import Assign, Block, LinearSystem, NonlinearSystem, SparsityPattern
+from hlc.passes.symbolic.calculus import fold_piecewise
 
 Expr = Any
 _NONSMOOTH = (se.Abs, se.Max, se.Min, se.sign, se.floor, se.ceiling)
@@ -79,7 +80,8 @@ class ForwardMode:
 
     def tangent(self, expr: Expr, tan: Mapping[str, Expr]) -> Expr | None:
         """The directional derivative of expr given the tangents `tan`; None when it is
-        structurally zero (no active input)."""
+        structurally zero (no active input, or only if-expressions whose branches' derivatives
+        are all 0: friction and loss modes, whose tangents were chains of `c ? 0.0 : 0.0`)."""
         active = [s for s in expr.free_symbols if s.name in tan]
         if not active:
             return None
@@ -97,8 +99,8 @@ class ForwardMode:
                     da = self._nonsmooth(a, tan)
                     if da is not None:
                         terms.append(body.diff(d) * da)
-        total = se.Add(*terms)
-        return total.xreplace(back) if back else total
+        total = fold_piecewise(se.Add(*terms).xreplace(back) if back else se.Add(*terms))
+        return None if total == ZERO else total
 
     def _nonsmooth(self, f: Expr, tan: Mapping[str, Expr]) -> Expr | None:
         kind = type(f).__name__
