@@ -24,8 +24,9 @@ from hlc.codegen.jacobian import (ForwardMode, TangentSegment, color_columns, fi
                                   order_groups, segment_tangent)
 from hlc.codegen.literals import c_comment, c_double, c_int, c_string, c_string_or_null
 from hlc.codegen.lower import Lowerer, Part, Sequence, Storage
+from hlc.ir.dae import STATE_EVENT
 from hlc.ir.plan import (DERIVATIVE, DISCRETE, PARAM, REAL, STATE, TIME, Assign, Block,
-                         LinearSystem, NonlinearSystem, SimPlan, Slot)
+                         LinearSystem, NonlinearSystem, SimPlan, Slot, live_blocks)
 
 _TYPES = {"Real": "HLC_TYPE_REAL", "Integer": "HLC_TYPE_INTEGER", "Boolean": "HLC_TYPE_BOOLEAN"}
 _KINDS = {TIME: "HLC_KIND_TIME", STATE: "HLC_KIND_STATE", DERIVATIVE: "HLC_KIND_DER",
@@ -452,17 +453,21 @@ class ContextBuilder:
         n = len(self.states)
         self.sparse = n >= self.opt.sparse_from_states
         init_parts = self._lower(self._init_sequence(), cold=True)
-        ode_seq = Sequence("ode")
-        self._emit(ode_seq, self.plan.ode_blocks)
-        ode_parts = self._lower(ode_seq)
+        solver_blocks = self._solver_blocks()
+        kept = {id(b) for b in solver_blocks}
+        output_blocks = [b for b in self.plan.ode_blocks if id(b) not in kept]
+        ode_seq, out_seq = Sequence("ode"), Sequence("out")
+        self._emit(ode_seq, solver_blocks)
+        self._emit(out_seq, output_blocks)
+        ode_parts, out_parts = self._lower(ode_seq), self._lower(out_seq)
         jac = self._jacobian()
         self.tables: list[dict[str, Any]] = []
         fields = self._descriptor_fields()
         hybrid = HybridCode(self) if self.hybrid else None
         start_parts = self._lower(self._start_sequence(), cold=True) if hybrid else init_parts
-        top = self._model_functions(start_parts, ode_parts, jac)
+        top = self._model_functions(start_parts, ode_parts, out_parts, jac)
         if hybrid is not None:
-            top += hybrid.functions(init_parts, ode_parts)
+            top += hybrid.functions(init_parts, ode_parts, out_parts)
             fields += hybrid.fields()
         else:
             fields += [("n_relations", "0"), ("relations", "NULL"), ("n_reinits", "0"),
@@ -556,8 +561,20 @@ class ContextBuilder:
              if n else "NULL"),
         ]
 
+    def _solver_blocks(self) -> list[Block]:
+        """The right-hand side's blocks that the solver needs: those the derivatives and the
+        state events' crossing functions depend on. The others compute reals that only the
+        results show (loss powers, support angles): `outputs` runs them after these, `rhs` and
+        the Jacobian do not (the aircraft: 11 % of the right-hand side's expressions)."""
+        wanted = {s.name for s in self.ders}
+        for r in self.plan.relations:
+            if r.kind == STATE_EVENT:
+                for e in (r.expr, r.scale):
+                    wanted.update(s.name for s in e.free_symbols)
+        return live_blocks(list(self.plan.ode_blocks), wanted)
+
     def _model_functions(self, init_parts: list[Part], ode_parts: list[Part],
-                         jac: dict[str, Any] | None) -> list[Function]:
+                         out_parts: list[Part], jac: dict[str, Any] | None) -> list[Function]:
         """The functions the descriptor points to (and the Jacobian's segment callbacks)."""
         top = [
             Function("static int model_initialize(hlc_data *d)",
@@ -567,7 +584,10 @@ class ContextBuilder:
                      "hlc_real *xdot)",
                      ["hlc_eval e = {d, t, (hlc_real *)x, xdot, NULL, NULL};"],
                      [f"{q.name}(&e)" for q in ode_parts]),
-            # every real is computed by the ODE blocks: outputs need nothing beyond rhs
+            Function("static int model_outputs(hlc_data *d, hlc_real t, const hlc_real *x, "
+                     "hlc_real *xdot)", ["hlc_eval e = {d, t, (hlc_real *)x, xdot, NULL, NULL};"],
+                     [f"{q.name}(&e)" for q in ode_parts + out_parts])
+            if out_parts else
             Function("static int model_outputs(hlc_data *d, hlc_real t, const hlc_real *x, "
                      "hlc_real *xdot)", [], [], "return model_rhs(d, t, x, xdot);", False),
         ]

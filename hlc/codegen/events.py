@@ -175,7 +175,10 @@ class HybridCode:
                 masks[name] = se.Or(*(se.And(*g) for g in guards))
         return masks
 
-    def functions(self, init_parts: list[Any], ode_parts: list[Any]) -> list["Function"]:
+    def functions(self, init_parts: list[Any], ode_parts: list[Any],
+                  out_parts: list[Any]) -> list["Function"]:
+        """The hybrid functions; `ode_parts` compute what the solver needs, `out_parts` the
+        other reals (the event iteration computes both)."""
         from hlc.codegen.context import Function
         cb = self.cb
         guess, disc, rels = Sequence("guess"), Sequence("disc"), Sequence("rel")
@@ -193,7 +196,7 @@ class HybridCode:
             body.extend(f"  if ((rc = {q.name}(&e)) != 0) return rc;" for q in no)
             body.append("}")
         branch("d->guessing", guess_parts, disc_parts)
-        branch("d->initial", init_parts, ode_parts)
+        branch("d->initial", init_parts, ode_parts + out_parts)
         body += [f"if ((rc = {q.name}(&e)) != 0) return rc;" for q in rel_parts]
         out = [Function("static int model_event_update(hlc_data *d, hlc_real t, hlc_real *x)",
                         body, [], "return 0;", False)]

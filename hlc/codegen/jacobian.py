@@ -32,7 +32,8 @@ from typing import Any, Mapping, MutableMapping, Sequence
 import symengine as se
 
 from hlc.codegen.lower import Storage
-from hlc.ir.plan import Assign, Block, LinearSystem, NonlinearSystem, SparsityPattern
+from hlc.ir.plan import (Assign, Block, LinearSystem, NonlinearSystem, SparsityPattern,
+                         live_blocks)
 from hlc.passes.symbolic.calculus import fold_piecewise
 
 Expr = Any
@@ -132,7 +133,7 @@ class ForwardMode:
                 self._linear(b)
             else:
                 self._nonlinear(b)
-        return _live(self.blocks, set(self.outputs.values()))
+        return live_blocks(self.blocks, set(self.outputs.values()))
 
     def _assign(self, a: Assign, tan: Mapping[str, Expr], slot, into: MutableMapping) -> None:
         te = self.tangent(a.expr, tan)
@@ -201,26 +202,6 @@ class ForwardMode:
             self.tan[t] = se.Symbol(s)
         for a in nls.inner:
             self._assign(a, self.tan, self._slot, self.tan)
-
-
-def _live(blocks: list[Block], wanted: set[str]) -> list[Block]:
-    """Drop tangent blocks whose results nothing wanted depends on (e.g. tangents of reals
-    that only feed result files), walking backwards from the `wanted` names."""
-    live = set(wanted)
-    kept: list[Block] = []
-    for b in reversed(blocks):
-        if isinstance(b, Assign):
-            if b.target not in live:
-                continue
-            live.update(s.name for s in b.expr.free_symbols)
-        else:  # LinearSystem (the only other kind ForwardMode emits)
-            if not live.intersection(b.targets):
-                continue
-            for e in b.exprs():
-                live.update(s.name for s in e.free_symbols)
-        kept.append(b)
-    kept.reverse()
-    return kept
 
 
 @dataclass(frozen=True)

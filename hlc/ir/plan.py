@@ -102,6 +102,39 @@ class NonlinearSystem:
 Block = Assign | LinearSystem | NonlinearSystem
 
 
+def block_targets(b: Block) -> tuple[str, ...]:
+    """The names a block computes."""
+    if isinstance(b, Assign):
+        return (b.target,)
+    if isinstance(b, LinearSystem):
+        return b.targets
+    return (*b.tears, *(a.target for a in b.inner))
+
+
+def block_exprs(b: Block) -> tuple[Expr, ...]:
+    """Every expression a block may evaluate."""
+    if isinstance(b, Assign):
+        return (b.expr,)
+    if isinstance(b, LinearSystem):
+        return b.exprs()
+    return (*(a.expr for a in b.inner), *b.residuals, *(b.jacobian or ()))
+
+
+def live_blocks(blocks: list[Block], wanted: set[str]) -> list[Block]:
+    """The blocks (in their order) that compute `wanted` names or what those depend on, found
+    walking backwards."""
+    live = set(wanted)
+    kept: list[Block] = []
+    for b in reversed(blocks):
+        if live.isdisjoint(block_targets(b)):
+            continue
+        for e in block_exprs(b):
+            live.update(s.name for s in e.free_symbols)
+        kept.append(b)
+    kept.reverse()
+    return kept
+
+
 @dataclass(frozen=True, slots=True)
 class SparsityPattern:
     """CSC pattern of d xdot / d x (n_states columns), every diagonal entry present."""
