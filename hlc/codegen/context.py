@@ -24,6 +24,7 @@ from hlc.codegen.jacobian import (ForwardMode, TangentSegment, color_columns, fi
                                   order_groups, segment_tangent)
 from hlc.codegen.literals import c_comment, c_double, c_int, c_string, c_string_or_null
 from hlc.codegen.lower import Lowerer, Part, Sequence, Storage
+from hlc.codegen.propagate import propagate_copies
 from hlc.ir.dae import STATE_EVENT
 from hlc.ir.plan import (DERIVATIVE, DISCRETE, PARAM, REAL, STATE, TIME, Assign, Block,
                          LinearSystem, NonlinearSystem, SimPlan, Slot, live_blocks)
@@ -392,7 +393,7 @@ class ContextBuilder:
         outputs = {s.name: st.w(dxd + s.index) for s in self.ders}
         groups = color_columns(self.plan.jacobian_pattern, n)
         try:
-            blocks = ForwardMode(st, seeds, outputs).run(self.plan.ode_blocks)
+            blocks = ForwardMode(st, seeds, outputs).run(self.ode_blocks)
             segments = fit_segments(
                 segment_tangent(blocks, {st.w(seed + s.index): s.index for s in self.states},
                                 self.opt.tangent_segment_ops),
@@ -450,12 +451,13 @@ class ContextBuilder:
     # ---------------------------------------------------------------- assembly
     def build(self) -> dict[str, Any]:
         self._storage()
+        self.ode_blocks = propagate_copies(self.plan.ode_blocks)
         n = len(self.states)
         self.sparse = n >= self.opt.sparse_from_states
         init_parts = self._lower(self._init_sequence(), cold=True)
         solver_blocks = self._solver_blocks()
         kept = {id(b) for b in solver_blocks}
-        output_blocks = [b for b in self.plan.ode_blocks if id(b) not in kept]
+        output_blocks = [b for b in self.ode_blocks if id(b) not in kept]
         ode_seq, out_seq = Sequence("ode"), Sequence("out")
         self._emit(ode_seq, solver_blocks)
         self._emit(out_seq, output_blocks)
@@ -571,7 +573,7 @@ class ContextBuilder:
             if r.kind == STATE_EVENT:
                 for e in (r.expr, r.scale):
                     wanted.update(s.name for s in e.free_symbols)
-        return live_blocks(list(self.plan.ode_blocks), wanted)
+        return live_blocks(self.ode_blocks, wanted)
 
     def _model_functions(self, init_parts: list[Part], ode_parts: list[Part],
                          out_parts: list[Part], jac: dict[str, Any] | None) -> list[Function]:

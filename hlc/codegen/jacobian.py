@@ -140,6 +140,9 @@ class ForwardMode:
         if te is None:
             into.pop(a.target, None)
             return
+        if isinstance(te, se.Symbol) and a.target not in self.outputs:
+            into[a.target] = te  # a copy (`w := x`, connector aliases): its readers read te
+            return
         name = slot(a.target)
         self.blocks.append(Assign(name, te))
         into[a.target] = se.Symbol(name)
