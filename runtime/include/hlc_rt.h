@@ -113,7 +113,8 @@ struct hlc_data;
  * parameters (HLC_PARAM_DEPENDENT) first, then x, v and d. Called once per simulation after
  * parameters were set. */
 typedef int (*hlc_initialize_fn)(struct hlc_data *d);
-/* xdot = f(t, x); also fills the algebraic variables d->v that the derivatives need. */
+/* xdot = f(t, x); also fills the algebraic variables d->v that the derivatives and the state
+ * events' crossing functions need (outputs fills the others). */
 typedef int (*hlc_rhs_fn)(struct hlc_data *d, hlc_real t, const hlc_real *x, hlc_real *xdot);
 /* Jacobian d xdot / d x at (t, x, xdot = f(t, x)); layout: see top of file. */
 typedef int (*hlc_jacobian_fn)(struct hlc_data *d, hlc_real t, const hlc_real *x,
