@@ -455,9 +455,7 @@ class ContextBuilder:
         n = len(self.states)
         self.sparse = n >= self.opt.sparse_from_states
         init_parts = self._lower(self._init_sequence(), cold=True)
-        solver_blocks = self._solver_blocks()
-        kept = {id(b) for b in solver_blocks}
-        output_blocks = [b for b in self.ode_blocks if id(b) not in kept]
+        solver_blocks, output_blocks = self._split_ode()
         ode_seq, out_seq = Sequence("ode"), Sequence("out")
         self._emit(ode_seq, solver_blocks)
         self._emit(out_seq, output_blocks)
@@ -563,17 +561,19 @@ class ContextBuilder:
              if n else "NULL"),
         ]
 
-    def _solver_blocks(self) -> list[Block]:
-        """The right-hand side's blocks that the solver needs: those the derivatives and the
-        state events' crossing functions depend on. The others compute reals that only the
-        results show (loss powers, support angles): `outputs` runs them after these, `rhs` and
-        the Jacobian do not (the aircraft: 11 % of the right-hand side's expressions)."""
+    def _split_ode(self) -> tuple[list[Block], list[Block]]:
+        """The right-hand side's blocks that the solver needs -- those the derivatives and the
+        state events' crossing functions depend on -- and the others, which compute reals that
+        only the results show (loss powers, support angles): `outputs` runs them after the
+        first, `rhs` and the Jacobian do not (the aircraft: 11 % of its expressions)."""
         wanted = {s.name for s in self.ders}
         for r in self.plan.relations:
             if r.kind == STATE_EVENT:
                 for e in (r.expr, r.scale):
                     wanted.update(s.name for s in e.free_symbols)
-        return live_blocks(self.ode_blocks, wanted)
+        solver = live_blocks(self.ode_blocks, wanted)
+        kept = {id(b) for b in solver}
+        return solver, [b for b in self.ode_blocks if id(b) not in kept]
 
     def _model_functions(self, init_parts: list[Part], ode_parts: list[Part],
                          out_parts: list[Part], jac: dict[str, Any] | None) -> list[Function]:
@@ -588,10 +588,7 @@ class ContextBuilder:
                      [f"{q.name}(&e)" for q in ode_parts]),
             Function("static int model_outputs(hlc_data *d, hlc_real t, const hlc_real *x, "
                      "hlc_real *xdot)", ["hlc_eval e = {d, t, (hlc_real *)x, xdot, NULL, NULL};"],
-                     [f"{q.name}(&e)" for q in ode_parts + out_parts])
-            if out_parts else
-            Function("static int model_outputs(hlc_data *d, hlc_real t, const hlc_real *x, "
-                     "hlc_real *xdot)", [], [], "return model_rhs(d, t, x, xdot);", False),
+                     [f"{q.name}(&e)" for q in ode_parts + out_parts]),
         ]
         if jac is None:
             return top

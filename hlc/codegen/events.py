@@ -52,15 +52,6 @@ def _value(c: Any) -> Any:
     return se.Piecewise((se.Integer(1), c), (se.Integer(0), se.true))
 
 
-def _block_exprs(block: Any) -> list[Any]:
-    """Every expression a plan block evaluates."""
-    if isinstance(block, P.Assign):
-        return [block.expr]
-    if isinstance(block, P.LinearSystem):
-        return list(block.exprs())
-    return [e for a in block.inner for e in _block_exprs(a)] + list(block.residuals)
-
-
 def _where(span: Any) -> str:
     return f"{span.file}:{span.line}:{span.col}" if span is not None else ""
 
@@ -162,7 +153,7 @@ class HybridCode:
                 visit(a, guard)
         wanted = {se.Symbol(n) for n in rel_names}
         for block in self.plan.ode_blocks + self.plan.discrete_blocks:
-            for e in _block_exprs(block):
+            for e in P.block_exprs(block):
                 visit(e, ())
         for r in self.plan.reinits:
             visit(_value(r.condition), ())
