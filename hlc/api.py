@@ -28,7 +28,7 @@ import numpy as np
 from hlc.codegen import BuildResult, CodegenOptions, build_plan
 from hlc.ir.plan import SimPlan
 
-ABI = 5  # HLC_RT_ABI the declarations below describe (tests check it against hlc_rt.h)
+ABI = 6  # HLC_RT_ABI the declarations below describe (tests check it against hlc_rt.h)
 
 _CDEF = """
 typedef double hlc_real;
@@ -48,7 +48,7 @@ typedef struct {
   const hlc_real *state_nominal;
   hlc_experiment experiment;
   int32_t linear_solver, jac_nnz;
-  const int32_t *jac_colptr, *jac_rowind;
+  const int32_t *jac_colptr, *jac_rowind, *state_mirror;
   size_t work_bytes;
   void *initialize, *rhs, *jacobian, *outputs, *zero_crossings, *event_update,
        *next_time_event, *check;

@@ -25,6 +25,7 @@ from hlc.codegen.jacobian import (ForwardMode, TangentSegment, color_columns, fi
 from hlc.codegen.literals import c_comment, c_double, c_int, c_string, c_string_or_null
 from hlc.codegen.lower import Lowerer, Part, Sequence, Storage
 from hlc.codegen.propagate import propagate_copies
+from hlc.codegen.symmetry import state_mirror
 from hlc.ir.dae import STATE_EVENT
 from hlc.ir.plan import (DERIVATIVE, DISCRETE, PARAM, REAL, STATE, TIME, Assign, Block,
                          LinearSystem, NonlinearSystem, SimPlan, Slot, live_blocks)
@@ -559,7 +560,16 @@ class ContextBuilder:
              if n else "NULL"),
             ("jac_rowind", table("jac_rowind", "int32_t", _rows([str(r) for r in rowind], 16))
              if n else "NULL"),
+            ("state_mirror", self._mirror_table(nominal) if n else "NULL"),
         ]
+
+    def _mirror_table(self, nominal: list[float]) -> str:
+        """The states' mirror symmetry (symmetry.py; the runtime's KLU solver uses it), or NULL."""
+        labels = [(s.unit, v) for s, v in zip(self.states, nominal)]
+        mirror = state_mirror(self.plan.jacobian_pattern, labels)
+        if mirror is None:
+            return "NULL"
+        return self._table("state_mirror", "int32_t", _rows([str(k) for k in mirror], 16))
 
     def _split_ode(self) -> tuple[list[Block], list[Block]]:
         """The right-hand side's blocks that the solver needs -- those the derivatives and the

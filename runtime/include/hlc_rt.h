@@ -41,6 +41,12 @@
  *                 If `jacobian` is NULL, the runtime uses column-grouped finite differences
  *                 on the pattern.
  *
+ * Mirror symmetry (`state_mirror`, optional): a permutation P of the states with P = P^-1 that
+ *   maps the Jacobian pattern onto itself (hlc/codegen/symmetry.py: an aircraft's left and right
+ *   wings). Nothing else is assumed: the KLU solver keeps the trajectory exactly symmetric
+ *   only while the numbers are -- the Jacobian's values with J[P i][P j] == J[i][j], the
+ *   right-hand side of a linear solve with b[P i] == b[i] -- and solves as usual otherwise.
+ *
  * Return codes of model functions: 0 = success, > 0 = recoverable failure (the solver retries
  * with a smaller step, e.g. a domain error it can step back from), < 0 = unrecoverable failure.
  * On failure, write a message with hlc_set_error(d, ...) so the user sees why.
@@ -54,7 +60,7 @@
 #include <math.h>   /* generated code includes only this header and uses libm */
 #include <stdio.h>
 
-#define HLC_RT_ABI 5
+#define HLC_RT_ABI 6
 
 #ifdef __cplusplus
 extern "C" {
@@ -174,6 +180,10 @@ typedef struct hlc_model {
   int32_t jac_nnz;                 /* sparse: number of pattern entries */
   const int32_t *jac_colptr;       /* sparse: [n_states + 1] */
   const int32_t *jac_rowind;       /* sparse: [jac_nnz] */
+  const int32_t *state_mirror;     /* [n_states] or NULL: a proposed mirror symmetry (an
+                                      involution of the states, the twin of each state or the
+                                      state itself); the runtime checks the numbers before it
+                                      uses it (see "Mirror symmetry" above) */
 
   size_t work_bytes;               /* size of d->work */
 

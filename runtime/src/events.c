@@ -79,18 +79,25 @@ static void note_changes(const hlc_real *now, const hlc_real *before, int32_t n,
  * cycling rather than converging: Booleans of one mixed system that each pass computes from the
  * solution of the others' old values (a LossyGear leaving Stuck: tau_etaPos and startBackward
  * swap between two inconsistent combinations while a third is consistent). */
-enum { CYCLE_PASSES = 8, CYCLE_MAX_FLIPS = 8 };
+/* The combinations are tried with the fewest changes first, up to CYCLE_MAX_FLIPS variables and
+ * CYCLE_MAX_PASSES passes per search: two independent cycles at once (a symmetric aircraft's
+ * wings, mirror.h) need the union of two solutions, twice the changes of one. */
+enum { CYCLE_PASSES = 8, CYCLE_MAX_FLIPS = 16, CYCLE_MAX_PASSES = 4096 };
 
-/* The masks of k bits with the fewest bits set first (then in increasing order): mask number q
- * of 2^k - 1 (q = 0 .. 2^k - 2), excluding 0. */
-static unsigned mask_by_weight(int k, unsigned q) {
-  for (int w = 1; w <= k; w++)
-    for (unsigned m = 1; m < (1u << k); m++) {
-      int bits = 0;
-      for (unsigned r = m; r; r &= r - 1) bits++;
-      if (bits == w && q-- == 0) return m;
-    }
-  return 0;
+static int popcount(unsigned m) {
+  int bits = 0;
+  for (; m; m &= m - 1) bits++;
+  return bits;
+}
+
+/* The mask after m among the masks of k bits, in order of weight and within one weight in
+ * increasing order (Gosper's next combination); 0 after the last (all k bits set). */
+static unsigned next_mask(unsigned m, int k) {
+  unsigned all = (1u << k) - 1;
+  if (m == all) return 0;
+  if (m == 0) return 1;
+  unsigned c = m & -m, r = m + c, n = (((r ^ m) >> 2) / c) | r;
+  return n <= all ? n : (1u << (popcount(m) + 1)) - 1;
 }
 
 /* Try the combinations of the relations that flipped during the step (flip_step), fewest
@@ -109,8 +116,9 @@ static int resolve_cycle(hlc_data *d, hlc_real t, const char *flip_step, long *p
   if (k == 0) return 0;
   hlc_real base[CYCLE_MAX_FLIPS];
   for (int j = 0; j < k; j++) base[j] = d->rel[idx[j]];
-  for (unsigned q = 0; q + 1 < (1u << k); q++) {
-    unsigned mask = mask_by_weight(k, q);
+  long start = *passes;
+  for (unsigned mask = 1; mask != 0 && *passes - start < CYCLE_MAX_PASSES;
+       mask = next_mask(mask, k)) {
     for (int j = 0; j < k; j++)
       d->rel[idx[j]] = (mask >> j & 1u) ? (base[j] != 0 ? 0.0 : 1.0) : base[j];
     d->rel_changes = 0;
@@ -119,7 +127,7 @@ static int resolve_cycle(hlc_data *d, hlc_real t, const char *flip_step, long *p
     if (erc != 0) return -1;
     if (d->rel_changes == 0) {
       hlc_log(d, HLC_LOG_DEBUG, "event t = %.12g: cycle resolved by a consistent combination of "
-              "%d relations", (double)t, k);
+              "%d relations (%d changed)", (double)t, k, popcount(mask));
       return 1;
     }
   }
@@ -166,7 +174,9 @@ static int resolve_pre_cycle(hlc_data *d, hlc_real t, const hlc_real *a, const h
   if (k == 0) return 0;
   memcpy(save, d->pre_d, sizeof(hlc_real) * (size_t)nd);
   memcpy(save + nd, d->d, sizeof(hlc_real) * (size_t)nd);
-  for (unsigned mask = 0; mask < (1u << k); mask++) {
+  long start = *passes;
+  unsigned mask = 0;
+  do {
     memcpy(d->pre_d, a, sizeof(hlc_real) * (size_t)nd);
     for (int j = 0; j < k; j++)
       if (mask >> j & 1u) d->pre_d[idx[j]] = save[idx[j]]; /* b's value (b may be pre_d) */
@@ -175,10 +185,11 @@ static int resolve_pre_cycle(hlc_data *d, hlc_real t, const hlc_real *a, const h
     if (r != 0) {
       if (r > 0)
         hlc_log(d, HLC_LOG_DEBUG, "event t = %.12g: a cycle of pre() resolved by a consistent "
-                "combination of %d discrete values", (double)t, k);
+                "combination of %d discrete values (%d of the newer)", (double)t, k,
+                popcount(mask));
       return r;
     }
-  }
+  } while ((mask = next_mask(mask, k)) != 0 && *passes - start < CYCLE_MAX_PASSES);
   memcpy(d->pre_d, save, sizeof(hlc_real) * (size_t)nd);
   memcpy(d->d, save + nd, sizeof(hlc_real) * (size_t)nd);
   return 0;

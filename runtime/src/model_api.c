@@ -191,6 +191,14 @@ int hlc_model_validate(const hlc_model *m, char *err, size_t errlen) {
       }
     }
   }
+  /* the mirror: an involution of the states (whether it fits the pattern, the solver checks) */
+  for (int32_t i = 0; m->state_mirror && i < m->n_states; i++) {
+    int32_t k = m->state_mirror[i];
+    if (k < 0 || k >= m->n_states || m->state_mirror[k] != i) {
+      snprintf(err, errlen, "state_mirror is not an involution of the states at %d", (int)i);
+      return HLC_ERR_MODEL;
+    }
+  }
   return HLC_OK;
 }
 

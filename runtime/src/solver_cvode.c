@@ -28,6 +28,7 @@
 #include "hlc_rt.h"
 #include "hlc_sun_compat.h"
 #include "linsol_band.h"
+#include "mirror.h"
 #include "vector_ops.h"
 
 /* auto: the band solver for a sparse model whose permuted pattern has ml + mu at most this
@@ -81,6 +82,9 @@ typedef struct hlc_stepper {
   hlc_real rhs_t;             /* the time of the last rhs evaluation by CVODE */
   int rhs_fresh;              /* d->v and d->xdot are still that evaluation's (cv_roots) */
   long conv_fails;            /* CVODE's convergence failures when klu_fresh was last updated */
+  hlc_mirror mirror;          /* KLU: the model's mirror symmetry, where the numbers have it */
+  long klu_solves;
+  int (*klu_solve)(SUNLinearSolver, SUNMatrix, N_Vector, N_Vector, sunrealtype); /* wrapped */
 } sim;
 
 void hlc_sim_options_default(const hlc_model *m, hlc_sim_options *opt) {
@@ -268,6 +272,18 @@ static int klu_setup_keep_pivots(SUNLinearSolver S, SUNMatrix A) {
   return c->last_flag = 0;
 }
 
+/* KLU's solve, with the solution averaged with its mirror image where that is exact
+ * arithmetic on the problem (mirror.h): the Jacobian's values equivariant and b symmetric. */
+static int klu_solve_mirrored(SUNLinearSolver S, SUNMatrix A, N_Vector x, N_Vector b,
+                              sunrealtype tol) {
+  sim *s = ((SUNLinearSolverContent_KLU)S->content)->common.user_data;
+  int symmetric = s->mirror.jac_symmetric && hlc_mirror_symmetric(&s->mirror, NV_DATA_S(b));
+  int rc = s->klu_solve(S, A, x, b, tol);
+  s->klu_solves++;
+  if (rc == 0 && symmetric) hlc_mirror_project(&s->mirror, NV_DATA_S(x));
+  return rc;
+}
+
 /* After a convergence failure, the next factorization pivots afresh (klu_setup_keep_pivots). */
 static void klu_note_failures(sim *s) {
   long fails = 0;
@@ -294,6 +310,7 @@ static int linsys_sparse(sunrealtype t, N_Vector y, N_Vector fy, SUNMatrix A, su
 #endif
     int rc = jac_values(s, t, y, fy, s->jbuf);
     if (rc != 0) return rc;
+    if (s->mirror.twin) hlc_mirror_check_jacobian(&s->mirror, s->jbuf);
     s->have_jac = 1;
     *jcur = SUNTRUE;
   } else {
@@ -564,6 +581,7 @@ static void sim_free(sim *s) {
   free(s->group_cols);
   free(s->nominal);
   free(s->left_x);
+  hlc_mirror_free(&s->mirror);
   s->d->left_x = s->d->left_v = NULL;
 }
 
@@ -766,6 +784,13 @@ static int sim_setup_solver(sim *s, const hlc_sim_options *opt) {
      * 110 us, a solve 8.5 instead of 10.6 us (bench/README.md) */
     if (SUNLinSol_KLUSetOrdering(s->LS, 0) != 0) return -1;
     st->linear_solver = "klu";
+    int mirrored = hlc_mirror_init(&s->mirror, m->state_mirror, s->n, s->colptr, s->rowind,
+                                   s->nnz);
+    if (mirrored < 0) return -1;
+    if (mirrored) {
+      s->klu_solve = s->LS->ops->solve;
+      s->LS->ops->solve = klu_solve_mirrored;
+    }
     if (!m->jacobian) {
       s->ytmp = N_VNew_Serial(s->n, s->ctx);
       s->ftmp = N_VNew_Serial(s->n, s->ctx);
@@ -971,6 +996,9 @@ static int sim_finish(sim *s, int rc) {
     hlc_log(s->d, HLC_LOG_INFO, "band linear solver: %ld factorizations, %ld with row exchanges",
             all, exchanged);
   }
+  if (s->mirror.twin)
+    hlc_log(s->d, HLC_LOG_INFO, "mirror symmetry: %ld of %ld linear solves kept exactly "
+            "symmetric", s->mirror.projected, s->klu_solves);
   if (s->LS) SUNLinSolFree(s->LS);
   if (s->A) SUNMatDestroy(s->A);
   if (s->y) N_VDestroy(s->y);

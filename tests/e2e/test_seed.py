@@ -135,6 +135,21 @@ def test_nominal_runs_trip_nothing_and_stay_symmetric(campaign, case):
 
 @pytest.mark.parametrize("case", [f"extension_{t}_{v}" for t in TEMPERATURES
                                   for v in ("nominal", "worst")])
+def test_symmetric_extensions_are_exactly_symmetric(campaign, case):
+    # mirror-symmetric parameters: the KLU solver keeps the wings' trajectories the same bits
+    # (runtime/src/mirror.c), so every switching element switches on both wings in one event
+    assert figure(campaign, case, "max asymmetry") == 0.0
+    for shaft in ("s01", "s07", "s15"):
+        _, left = result(campaign, case, f"l_{shaft}.shaft.tau")
+        _, right = result(campaign, case, f"r_{shaft}.shaft.tau")
+        assert np.array_equal(left, right), shaft
+    _, left = result(campaign, case, "l_appu.y")
+    _, right = result(campaign, case, "r_appu.y")
+    assert np.array_equal(left, right) and left[-1] > 1.0
+
+
+@pytest.mark.parametrize("case", [f"extension_{t}_{v}" for t in TEMPERATURES
+                                  for v in ("nominal", "worst")])
 @pytest.mark.parametrize("wing", ["L", "R"])
 def test_torque_decreases_outboard(campaign, case, wing):
     shafts = ["S01", "S05", "S07", "S12", "S15"]  # root to tip
