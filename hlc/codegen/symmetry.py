@@ -27,7 +27,7 @@ import scipy.sparse as sp
 
 from hlc.ir.plan import SparsityPattern
 
-_MAX_ROUNDS = 10_000  # refinement stops when stable; a chain of n states needs ~n/2 rounds
+_MAX_ROUNDS = 64  # refinement rounds; what is not stable by then gets no mirror (the aircraft: 3)
 
 
 def state_mirror(pattern: SparsityPattern, labels: Sequence[Hashable]) -> tuple[int, ...] | None:
@@ -35,6 +35,8 @@ def state_mirror(pattern: SparsityPattern, labels: Sequence[Hashable]) -> tuple[
     n = len(labels)
     rows, cols = _edges(pattern, n)
     colour = _refine(n, rows, cols, labels)
+    if colour is None:
+        return None
     pairs = _pairs(colour)
     if not pairs:
         return None
@@ -59,10 +61,11 @@ def _edges(pattern: SparsityPattern, n: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _refine(n: int, rows: np.ndarray, cols: np.ndarray,
-            labels: Sequence[Hashable]) -> np.ndarray:
+            labels: Sequence[Hashable]) -> np.ndarray | None:
     """Stable colouring: a state's colour, with the multisets of its successors' and
-    predecessors' colours (summed random 64-bit codes per colour, wrapping), until the number
-    of classes stops growing."""
+    predecessors' colours (random 64-bit codes per colour, summed with wrap-around: a collision
+    only costs the proposal), until the number of classes stops growing; None if that takes
+    more than _MAX_ROUNDS rounds (a long line whose ends differ)."""
     index: dict[Hashable, int] = {}
     colour = np.array([index.setdefault(lab, len(index)) for lab in labels], dtype=np.int64)
     rng = np.random.default_rng(20261215)
@@ -71,17 +74,16 @@ def _refine(n: int, rows: np.ndarray, cols: np.ndarray,
     pred = succ.T.tocsr()
     classes = len(index)
     for _ in range(_MAX_ROUNDS):
-        code = rng.integers(0, 2**63, size=(classes, 2), dtype=np.uint64)
+        code = rng.integers(1, 2**63, size=(classes, 3), dtype=np.uint64)
         with np.errstate(over="ignore"):
-            sig = np.stack([colour.astype(np.uint64), succ @ code[colour, 0],
-                            pred @ code[colour, 1]], axis=1)
-        _, colour = np.unique(sig, axis=0, return_inverse=True)
+            sig = code[colour, 0] + succ @ code[colour, 1] + pred @ code[colour, 2]
+        _, colour = np.unique(sig, return_inverse=True)
         colour = colour.reshape(-1).astype(np.int64)
         grown = int(colour.max()) + 1 if n else 0
         if grown == classes:
-            break
+            return colour
         classes = grown
-    return colour
+    return None
 
 
 def _pairs(colour: np.ndarray) -> list[tuple[int, int]]:

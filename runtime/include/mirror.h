@@ -30,7 +30,15 @@ typedef struct hlc_mirror {
   const int32_t *twin;  /* the model's state_mirror */
   int32_t *twin_pos;    /* twin_pos[q]: the position of entry q's mirror in the CSC pattern */
   int jac_symmetric;    /* the last Jacobian's values are equivariant */
-  long projected;       /* solves averaged with their mirror */
+  long projected;       /* solves averaged with their mirror, or solved on the quotient */
+  /* The quotient: M restricted to symmetric vectors, one unknown per representative (the
+   * states i with twin[i] >= i): Ms[a][b] = M[a][b] + M[a][twin b] (twin b != b). For a
+   * symmetric b, M x = b has the symmetric solution x[i] = xs[slot[i]] with Ms xs = b[rep]. */
+  int32_t ns, qnnz;
+  int32_t *rep;         /* [ns] the representatives, increasing */
+  int32_t *slot;        /* [n] the index in rep of each state or its twin */
+  int32_t *qcolptr, *qrowind; /* the quotient's CSC pattern (rows increasing, full diagonal) */
+  int32_t *qsrc;        /* [2 qnnz]: the full pattern's entries summed into each (-1: none) */
 } hlc_mirror;
 
 /* Set up the mirror on the CSC pattern in use. Returns 1 when usable, 0 when there is none or
@@ -44,5 +52,10 @@ void hlc_mirror_check_jacobian(hlc_mirror *mi, const hlc_real *val);
 int hlc_mirror_symmetric(const hlc_mirror *mi, const hlc_real *b);
 /* x[i], x[twin[i]] = their mean (the caller checked that this is exact arithmetic). */
 void hlc_mirror_project(hlc_mirror *mi, hlc_real *x);
+/* The quotient's values from the full matrix's (both CSC on their patterns). */
+void hlc_mirror_quotient(const hlc_mirror *mi, const hlc_real *full, hlc_real *q);
+/* bs = b at the representatives; x = the symmetric vector of xs. */
+void hlc_mirror_restrict(const hlc_mirror *mi, const hlc_real *b, hlc_real *bs);
+void hlc_mirror_expand(hlc_mirror *mi, const hlc_real *xs, hlc_real *x);
 
 #endif /* HLC_MIRROR_H */

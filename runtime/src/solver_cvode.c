@@ -85,6 +85,16 @@ typedef struct hlc_stepper {
   hlc_mirror mirror;          /* KLU: the model's mirror symmetry, where the numbers have it */
   long klu_solves;
   int (*klu_solve)(SUNLinearSolver, SUNMatrix, N_Vector, N_Vector, sunrealtype); /* wrapped */
+#ifdef HLC_HAVE_KLU
+  /* KLU on the mirror's quotient (mirror.h) while the Jacobian is symmetric */
+  sun_klu_symbolic *q_symbolic;
+  sun_klu_numeric *q_numeric;
+  void *q_ap, *q_ai;          /* the quotient's pattern as KLU's index type */
+  sunrealtype *q_ax, *q_x;
+  int q_current;              /* the quotient's factors are this setup's (the full ones are not) */
+  int q_fresh;                /* pivot the quotient afresh (after a convergence failure) */
+  int full_restart;           /* a restart came since the full factors were last updated */
+#endif
 } sim;
 
 void hlc_sim_options_default(const hlc_model *m, hlc_sim_options *opt) {
@@ -242,46 +252,119 @@ typedef SuiteSparse_long klu_index; /* what sun_klu_* take for sunindextype */
 #else
 typedef int klu_index;
 #endif
+/* Factor ax on the pattern ap/ai afresh (fresh, or no factors yet), else refactor with the
+ * kept pivots and SUNDIALS' condition check. 0 or a SUNLS_* failure. */
+static int klu_factor_kept(klu_index *ap, klu_index *ai, sunrealtype *ax, sun_klu_symbolic *sym,
+                           sun_klu_numeric **num, sun_klu_common *common, int fresh) {
+  if (*num && !fresh) {
+    common->scale = -1;
+    int ok = sun_klu_refactor(ap, ai, ax, sym, *num, common);
+    common->scale = KLU_ROW_MAX;
+    if (!ok || !sun_klu_rcond(sym, *num, common)) return SUNLS_PACKAGE_FAIL_REC;
+    /* SUNDIALS' condition check: pivot afresh once the factors may be ill-conditioned */
+    const sunrealtype small = pow(SUN_UNIT_ROUNDOFF, 2.0 / 3.0);
+    if (common->rcond >= small) return 0;
+    if (!sun_klu_condest(ap, ax, sym, *num, common)) return SUNLS_PACKAGE_FAIL_REC;
+    if (common->condest <= 1 / small) return 0;
+  }
+  if (*num) sun_klu_free_numeric(num, common);
+  *num = sun_klu_factor(ap, ai, ax, sym, common);
+  return *num ? 0 : SUNLS_PACKAGE_FAIL_UNREC;
+}
+
+/* The full matrix's factors: fresh after a restart that followed a convergence failure. */
+static int klu_setup_full(sim *s, SUNLinearSolverContent_KLU c, SUNMatrix A) {
+  int fresh = s->full_restart && s->klu_fresh;
+  int rc = klu_factor_kept((klu_index *)SUNSparseMatrix_IndexPointers(A),
+                           (klu_index *)SUNSparseMatrix_IndexValues(A), SUNSparseMatrix_Data(A),
+                           c->symbolic, &c->numeric, &c->common, fresh);
+  if (rc == 0 && fresh) s->klu_fresh = 0;
+  s->full_restart = 0;
+  return c->last_flag = rc;
+}
+
+/* While the Jacobian is symmetric (mirror.h), only the quotient is factored: about half the
+ * work of the full matrix, whose factors follow when a solve needs them (an asymmetric b). */
+static int klu_setup_quotient(sim *s, SUNLinearSolverContent_KLU c, SUNMatrix A, int restart) {
+  hlc_mirror_quotient(&s->mirror, SUNSparseMatrix_Data(A), s->q_ax);
+  if (!s->q_symbolic) {
+    s->q_symbolic = sun_klu_analyze(s->mirror.ns, s->q_ap, s->q_ai, &c->common);
+    if (!s->q_symbolic) return c->last_flag = SUNLS_PACKAGE_FAIL_UNREC;
+  }
+  int fresh = restart && s->q_fresh;
+  int rc = klu_factor_kept(s->q_ap, s->q_ai, s->q_ax, s->q_symbolic, &s->q_numeric, &c->common,
+                           fresh);
+  if (rc == 0 && fresh) s->q_fresh = 0;
+  s->q_current = rc == 0;
+  return c->last_flag = rc;
+}
+
 static int klu_setup_keep_pivots(SUNLinearSolver S, SUNMatrix A) {
   SUNLinearSolverContent_KLU c = (SUNLinearSolverContent_KLU)S->content;
   sim *s = c->common.user_data;
   c->common.scale = KLU_ROW_MAX;
+  s->q_current = 0;
   if (!c->symbolic) return SUNLinSolSetup_KLU(S, A); /* the analysis and a first factorization */
-  klu_index *ap = (klu_index *)SUNSparseMatrix_IndexPointers(A);
-  klu_index *ai = (klu_index *)SUNSparseMatrix_IndexValues(A);
-  sunrealtype *ax = SUNSparseMatrix_Data(A);
-  int refactor = c->numeric && !(c->first_factorize && s->klu_fresh);
+  int restart = c->first_factorize;
   c->first_factorize = 0;
-  if (refactor) {
-    c->common.scale = -1;
-    int ok = sun_klu_refactor(ap, ai, ax, c->symbolic, c->numeric, &c->common);
-    c->common.scale = KLU_ROW_MAX;
-    if (!ok || !sun_klu_rcond(c->symbolic, c->numeric, &c->common))
-      return c->last_flag = SUNLS_PACKAGE_FAIL_REC;
-    /* SUNDIALS' condition check: pivot afresh once the factors may be ill-conditioned */
-    const sunrealtype small = pow(SUN_UNIT_ROUNDOFF, 2.0 / 3.0);
-    if (c->common.rcond >= small) return c->last_flag = 0;
-    if (!sun_klu_condest(ap, ax, c->symbolic, c->numeric, &c->common))
-      return c->last_flag = SUNLS_PACKAGE_FAIL_REC;
-    if (c->common.condest <= 1 / small) return c->last_flag = 0;
-  }
-  if (c->numeric) sun_klu_free_numeric(&c->numeric, &c->common);
-  c->numeric = sun_klu_factor(ap, ai, ax, c->symbolic, &c->common);
-  if (!c->numeric) return c->last_flag = SUNLS_PACKAGE_FAIL_UNREC;
-  s->klu_fresh = 0;
-  return c->last_flag = 0;
+  s->full_restart |= restart;
+  if (s->q_ap && s->mirror.jac_symmetric) return klu_setup_quotient(s, c, A, restart);
+  return klu_setup_full(s, c, A);
 }
 
-/* KLU's solve, with the solution averaged with its mirror image where that is exact
- * arithmetic on the problem (mirror.h): the Jacobian's values equivariant and b symmetric. */
+/* KLU's solve, exactly symmetric where that is exact arithmetic on the problem (mirror.h): the
+ * Jacobian's values equivariant and b symmetric -- on the quotient when this setup factored
+ * it, else by averaging the full solution with its mirror image. */
 static int klu_solve_mirrored(SUNLinearSolver S, SUNMatrix A, N_Vector x, N_Vector b,
                               sunrealtype tol) {
-  sim *s = ((SUNLinearSolverContent_KLU)S->content)->common.user_data;
+  SUNLinearSolverContent_KLU c = (SUNLinearSolverContent_KLU)S->content;
+  sim *s = c->common.user_data;
   int symmetric = s->mirror.jac_symmetric && hlc_mirror_symmetric(&s->mirror, NV_DATA_S(b));
-  int rc = s->klu_solve(S, A, x, b, tol);
   s->klu_solves++;
+  if (s->q_current && symmetric) {
+    hlc_mirror_restrict(&s->mirror, NV_DATA_S(b), s->q_x);
+    if (!c->klu_solver(s->q_symbolic, s->q_numeric, s->mirror.ns, 1, s->q_x, &c->common))
+      return c->last_flag = SUNLS_PACKAGE_FAIL_REC;
+    hlc_mirror_expand(&s->mirror, s->q_x, NV_DATA_S(x));
+    return c->last_flag = SUNLS_SUCCESS;
+  }
+  if (s->q_current) { /* an asymmetric b: the full factors are needed now */
+    int rc = klu_setup_full(s, c, A);
+    if (rc != 0) return rc;
+    s->q_current = 0;
+  }
+  int rc = s->klu_solve(S, A, x, b, tol);
   if (rc == 0 && symmetric) hlc_mirror_project(&s->mirror, NV_DATA_S(x));
   return rc;
+}
+
+/* The quotient's pattern in KLU's index type and its work arrays; 0, or -1 (out of memory). */
+static int klu_quotient_alloc(sim *s) {
+  const hlc_mirror *mi = &s->mirror;
+  klu_index *ap = malloc(sizeof(klu_index) * ((size_t)mi->ns + 1));
+  klu_index *ai = malloc(sizeof(klu_index) * (size_t)mi->qnnz);
+  s->q_ax = malloc(sizeof(sunrealtype) * (size_t)mi->qnnz);
+  s->q_x = malloc(sizeof(sunrealtype) * (size_t)mi->ns);
+  s->q_ap = ap;
+  s->q_ai = ai;
+  if (!ap || !ai || !s->q_ax || !s->q_x) return -1;
+  for (int32_t k = 0; k <= mi->ns; k++) ap[k] = mi->qcolptr[k];
+  for (int32_t q = 0; q < mi->qnnz; q++) ai[q] = mi->qrowind[q];
+  return 0;
+}
+
+static void klu_quotient_free(sim *s) {
+  if (s->LS && s->sparse) {
+    sun_klu_common *common = &((SUNLinearSolverContent_KLU)s->LS->content)->common;
+    if (s->q_numeric) sun_klu_free_numeric(&s->q_numeric, common);
+    if (s->q_symbolic) sun_klu_free_symbolic(&s->q_symbolic, common);
+  }
+  free(s->q_ap);
+  free(s->q_ai);
+  free(s->q_ax);
+  free(s->q_x);
+  s->q_ap = s->q_ai = NULL;
+  s->q_ax = s->q_x = NULL;
 }
 
 /* After a convergence failure, the next factorization pivots afresh (klu_setup_keep_pivots). */
@@ -290,6 +373,7 @@ static void klu_note_failures(sim *s) {
   if (CVodeGetNumNonlinSolvConvFails(s->mem, &fails) != CV_SUCCESS || fails == s->conv_fails) return;
   s->conv_fails = fails;
   s->klu_fresh = 1;
+  s->q_fresh = 1;
   ((SUNLinearSolverContent_KLU)s->LS->content)->first_factorize = 1;
 }
 #endif
@@ -790,6 +874,7 @@ static int sim_setup_solver(sim *s, const hlc_sim_options *opt) {
     if (mirrored) {
       s->klu_solve = s->LS->ops->solve;
       s->LS->ops->solve = klu_solve_mirrored;
+      if (klu_quotient_alloc(s) != 0) return -1;
     }
     if (!m->jacobian) {
       s->ytmp = N_VNew_Serial(s->n, s->ctx);
@@ -999,6 +1084,9 @@ static int sim_finish(sim *s, int rc) {
   if (s->mirror.twin)
     hlc_log(s->d, HLC_LOG_INFO, "mirror symmetry: %ld of %ld linear solves kept exactly "
             "symmetric", s->mirror.projected, s->klu_solves);
+#ifdef HLC_HAVE_KLU
+  klu_quotient_free(s);
+#endif
   if (s->LS) SUNLinSolFree(s->LS);
   if (s->A) SUNMatDestroy(s->A);
   if (s->y) N_VDestroy(s->y);
