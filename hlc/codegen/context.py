@@ -25,7 +25,6 @@ from hlc.codegen.jacobian import (ForwardMode, TangentSegment, color_columns, fi
 from hlc.codegen.literals import c_comment, c_double, c_int, c_string, c_string_or_null
 from hlc.codegen.lower import Lowerer, Part, Sequence, Storage
 from hlc.codegen.propagate import propagate_copies
-from hlc.codegen.symmetry import state_mirror
 from hlc.ir.dae import STATE_EVENT
 from hlc.ir.plan import (DERIVATIVE, DISCRETE, PARAM, REAL, STATE, TIME, Assign, Block,
                          LinearSystem, NonlinearSystem, SimPlan, Slot, live_blocks)
@@ -565,6 +564,8 @@ class ContextBuilder:
 
     def _mirror_table(self, nominal: list[float]) -> str:
         """The states' mirror symmetry (symmetry.py; the runtime's KLU solver uses it), or NULL."""
+        from hlc.codegen.symmetry import state_mirror  # numpy: only when generating code
+
         labels = [(s.unit, v) for s, v in zip(self.states, nominal)]
         mirror = state_mirror(self.plan.jacobian_pattern, labels)
         if mirror is None:

@@ -23,7 +23,6 @@ from __future__ import annotations
 from collections.abc import Hashable, Sequence
 
 import numpy as np
-import scipy.sparse as sp
 
 from hlc.ir.plan import SparsityPattern
 
@@ -69,14 +68,12 @@ def _refine(n: int, rows: np.ndarray, cols: np.ndarray,
     index: dict[Hashable, int] = {}
     colour = np.array([index.setdefault(lab, len(index)) for lab in labels], dtype=np.int64)
     rng = np.random.default_rng(20261215)
-    ones = np.ones(len(rows), dtype=np.uint64)
-    succ = sp.csr_matrix((ones, (cols, rows)), shape=(n, n))  # row j: the i with x_j -> xdot_i
-    pred = succ.T.tocsr()
     classes = len(index)
     for _ in range(_MAX_ROUNDS):
         code = rng.integers(1, 2**63, size=(classes, 3), dtype=np.uint64)
-        with np.errstate(over="ignore"):
-            sig = code[colour, 0] + succ @ code[colour, 1] + pred @ code[colour, 2]
+        sig = code[colour, 0].copy()
+        np.add.at(sig, cols, code[colour[rows], 1])  # x_j -> xdot_i: j hears of its successor i
+        np.add.at(sig, rows, code[colour[cols], 2])  # and i of its predecessor j
         _, colour = np.unique(sig, return_inverse=True)
         colour = colour.reshape(-1).astype(np.int64)
         grown = int(colour.max()) + 1 if n else 0
