@@ -16,6 +16,9 @@
  * matrix as good as M for Newton's method (which works with stale Jacobians all the time); a
  * b that is not exactly symmetric is never touched, so a model whose flow does not keep the
  * symmetric states symmetric (asymmetric parameters, a fault on one wing) is solved as usual.
+ * While the Jacobian is symmetric, the solver factors only the quotient (below): M on the
+ * symmetric vectors, one unknown per pair, about half the work; a solve with a symmetric b
+ * needs nothing else, an asymmetric one gets the full factors.
  */
 #ifndef HLC_MIRROR_H
 #define HLC_MIRROR_H

@@ -78,10 +78,10 @@ static void note_changes(const hlc_real *now, const hlc_real *before, int32_t n,
 /* A step of the iteration (pre() fixed) that has not settled after CYCLE_PASSES passes may be
  * cycling rather than converging: Booleans of one mixed system that each pass computes from the
  * solution of the others' old values (a LossyGear leaving Stuck: tau_etaPos and startBackward
- * swap between two inconsistent combinations while a third is consistent). */
-/* The combinations are tried with the fewest changes first, up to CYCLE_MAX_FLIPS variables and
- * CYCLE_MAX_PASSES passes per search: two independent cycles at once (a symmetric aircraft's
- * wings, mirror.h) need the union of two solutions, twice the changes of one. */
+ * swap between two inconsistent combinations while a third is consistent). The combinations
+ * are tried with the fewest changes first, up to CYCLE_MAX_FLIPS variables and CYCLE_MAX_PASSES
+ * passes per search: independent cycles at once (a symmetric aircraft's two wings, mirror.h)
+ * need the union of their solutions, twice the changes of one. */
 enum { CYCLE_PASSES = 8, CYCLE_MAX_FLIPS = 16, CYCLE_MAX_PASSES = 4096 };
 
 static int popcount(unsigned m) {

@@ -245,7 +245,8 @@ static int jac_values(sim *s, sunrealtype t, N_Vector y, N_Vector fy, hlc_real *
  * KLU's division by each row's largest magnitude only adds a rounding. So the refactorizations
  * neither scale nor check the matrix (KLU's scale -1: its scaling pass and the divisions were
  * 6 % of the -20 degC extension); fresh factorizations scale, for the pivot choice. This setup
- * is SUNLinSolSetup_KLU's otherwise, condition check included. */
+ * is SUNLinSolSetup_KLU's otherwise, condition check included. With a mirror (mirror.h) and a
+ * symmetric Jacobian it factors the quotient instead, with the same policy. */
 enum { KLU_ROW_MAX = 2 }; /* KLU's default scaling: each row by its largest magnitude */
 #if defined(SUNDIALS_INT64_T)
 typedef SuiteSparse_long klu_index; /* what sun_klu_* take for sunindextype */

@@ -106,6 +106,30 @@ end Swap;
     assert r.stats["state_events"] == 1
 
 
+def test_independent_cycles_at_one_event_settle_together(tmp_path):
+    # five copies of the swap above at once (a symmetric model's twins switch in one event): the
+    # cycle of pre() has 10 discrete values, and its consistent combinations change 5 of them
+    path = tmp_path / "m.hlm"
+    path.write_text("""
+model Swaps "five independent pairs of flags that each switch off the other"
+  Real x(start=0, fixed=true);
+  Boolean a[5](each start=false);
+  Boolean b[5](each start=false);
+equation
+  der(x) = 1;
+  for i in 1:5 loop
+    a[i] = x > 0.5 and not pre(b[i]);
+    b[i] = x > 0.5 and not pre(a[i]);
+  end for;
+end Swaps;
+""")
+    r = hlc.compile(path, cache_root=tmp_path / "cache").simulate(stop_time=1, interval=0.1)
+    after = r["time"] > 0.5 + 1e-9
+    for i in range(1, 6):
+        assert np.all(r[f"a[{i}]"][after] + r[f"b[{i}]"][after] == 1), i
+    assert r.stats["state_events"] == 1
+
+
 def test_events_that_fire_forever_stop_with_the_relation_named(tmp_path):
     message = _fails(tmp_path, """
 model Zeno "a sliding mode: x is pushed back across 0 whichever side it is on"
