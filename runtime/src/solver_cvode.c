@@ -93,6 +93,7 @@ typedef struct hlc_stepper {
   sunrealtype *q_ax, *q_x;
   int q_current;              /* the quotient's factors are this setup's (the full ones are not) */
   int q_fresh;                /* pivot the quotient afresh (after a convergence failure) */
+  int q_off;                  /* an asymmetric b came: full factors until a symmetric one */
   int full_restart;           /* a restart came since the full factors were last updated */
 #endif
 } sim;
@@ -309,7 +310,8 @@ static int klu_setup_keep_pivots(SUNLinearSolver S, SUNMatrix A) {
   int restart = c->first_factorize;
   c->first_factorize = 0;
   s->full_restart |= restart;
-  if (s->q_ap && s->mirror.jac_symmetric) return klu_setup_quotient(s, c, A, restart);
+  if (s->q_ap && s->mirror.jac_symmetric && !s->q_off)
+    return klu_setup_quotient(s, c, A, restart);
   return klu_setup_full(s, c, A);
 }
 
@@ -329,10 +331,13 @@ static int klu_solve_mirrored(SUNLinearSolver S, SUNMatrix A, N_Vector x, N_Vect
     hlc_mirror_expand(&s->mirror, s->q_x, NV_DATA_S(x));
     return c->last_flag = SUNLS_SUCCESS;
   }
-  if (s->q_current) { /* an asymmetric b: the full factors are needed now */
+  if (s->q_current) { /* an asymmetric b: the full factors are needed now, and next time */
     int rc = klu_setup_full(s, c, A);
     if (rc != 0) return rc;
     s->q_current = 0;
+    s->q_off = 1; /* a symmetric Jacobian with asymmetric loads: do not factor twice per setup */
+  } else if (symmetric) {
+    s->q_off = 0;
   }
   int rc = s->klu_solve(S, A, x, b, tol);
   if (rc == 0 && symmetric) hlc_mirror_project(&s->mirror, NV_DATA_S(x));
