@@ -18,7 +18,8 @@
  * symmetric states symmetric (asymmetric parameters, a fault on one wing) is solved as usual.
  * While the Jacobian is symmetric, the solver factors only the quotient (below): M on the
  * symmetric vectors, one unknown per pair, about half the work; a solve with a symmetric b
- * needs nothing else, an asymmetric one gets the full factors.
+ * needs nothing else, an asymmetric one gets the full factors (and the setups after it factor
+ * the full matrix until a symmetric b comes back).
  */
 #ifndef HLC_MIRROR_H
 #define HLC_MIRROR_H
