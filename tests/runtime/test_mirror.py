@@ -86,3 +86,10 @@ def test_asymmetric_problem_is_solved_as_without_the_mirror(klu, tmp_path, broke
     for name in values:
         assert np.array_equal(values[name], plain[name]), name
     assert not np.array_equal(values["mass[1].s"], values[f"mass[{M}].s"])
+
+
+def test_a_mirror_that_is_no_involution_is_rejected(builder, tmp_path):
+    exe = builder.model_exe("mirror", "MIRROR", "BAD_MIRROR")
+    proc = run_exe(exe, cwd=tmp_path)
+    assert proc.returncode == 5
+    assert "invalid model descriptor: state_mirror is not an involution of the states at 2" in proc.stderr

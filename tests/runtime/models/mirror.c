@@ -6,7 +6,8 @@
  * the descriptor proposes that mirror with -DMIRROR (else state_mirror = NULL). kL != kR
  * breaks the Jacobian's symmetry, F != 0 only the right-hand side's. Start: the two middle
  * masses displaced by 1 (a symmetric state). State order s_1, v_1, s_2, ...; sparse CSC
- * Jacobian with the full diagonal.
+ * Jacobian with the full diagonal. -DBAD_MIRROR: a state_mirror that is not an involution (the
+ * descriptor must be rejected).
  */
 #include "hlc_rt.h"
 #include <stdio.h>
@@ -104,6 +105,9 @@ const hlc_model *hlc_model_entry(void) {
     states[2 * j + 1] = (hlc_var_info){names[2 * j + 1], NULL, "m/s", HLC_TYPE_REAL, 0};
     mirror[2 * j] = 2 * (M - 1 - j);
     mirror[2 * j + 1] = 2 * (M - 1 - j) + 1;
+#ifdef BAD_MIRROR
+    if (j == 1) mirror[2 * j] = 0; /* s_2 -> s_1, but s_1 -> s_40: not an involution */
+#endif
     for (int col = 2 * j; col <= 2 * j + 1; col++) {
       colptr[col] = q;
       if (j > 0) rowind[q++] = 2 * (j - 1) + 1;
