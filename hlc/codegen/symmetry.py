@@ -5,7 +5,7 @@ map that swaps every left state with its right twin is an automorphism of the eq
 the parameters are mirror-symmetric too (a nominal extension), the exact trajectory is; but the
 sparse LU is not, so the wings drift apart in the last bits, and every switching element then
 crosses zero twice, first on one wing and a few ulp later on the other: twice the events.
-`state_mirror` proposes the involution; the runtime (solver_cvode.c) uses it only where it
+`state_mirror` proposes the involution; the runtime (runtime/src/mirror.c) uses it only where it
 verifies the numbers (the Jacobian's values equivariant, the right-hand side symmetric), so a
 wrong proposal costs nothing but the check.
 

@@ -44,8 +44,9 @@
  * Mirror symmetry (`state_mirror`, optional): a permutation P of the states with P = P^-1 that
  *   maps the Jacobian pattern onto itself (hlc/codegen/symmetry.py: an aircraft's left and right
  *   wings). Nothing else is assumed: the KLU solver keeps the trajectory exactly symmetric
- *   only while the numbers are -- the Jacobian's values with J[P i][P j] == J[i][j], the
- *   right-hand side of a linear solve with b[P i] == b[i] -- and solves as usual otherwise.
+ *   only while the numbers are -- the Jacobian's values with J[P i][P j] == J[i][j] (to 1e-12
+ *   relative: rounding), the right-hand side of a linear solve with b[P i] == b[i] exactly --
+ *   and solves as usual otherwise (runtime/src/mirror.c).
  *
  * Return codes of model functions: 0 = success, > 0 = recoverable failure (the solver retries
  * with a smaller step, e.g. a domain error it can step back from), < 0 = unrecoverable failure.

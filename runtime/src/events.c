@@ -84,12 +84,6 @@ static void note_changes(const hlc_real *now, const hlc_real *before, int32_t n,
  * need the union of their solutions, twice the changes of one. */
 enum { CYCLE_PASSES = 8, CYCLE_MAX_FLIPS = 16, CYCLE_MAX_PASSES = 4096 };
 
-static int popcount(unsigned m) {
-  int bits = 0;
-  for (; m; m &= m - 1) bits++;
-  return bits;
-}
-
 /* The mask after m among the masks of k bits, in order of weight and within one weight in
  * increasing order (Gosper's next combination); 0 after the last (all k bits set). */
 static unsigned next_mask(unsigned m, int k) {
@@ -97,7 +91,7 @@ static unsigned next_mask(unsigned m, int k) {
   if (m == all) return 0;
   if (m == 0) return 1;
   unsigned c = m & -m, r = m + c, n = (((r ^ m) >> 2) / c) | r;
-  return n <= all ? n : (1u << (popcount(m) + 1)) - 1;
+  return n <= all ? n : (1u << (__builtin_popcount(m) + 1)) - 1;
 }
 
 /* Try the combinations of the relations that flipped during the step (flip_step), fewest
@@ -127,7 +121,7 @@ static int resolve_cycle(hlc_data *d, hlc_real t, const char *flip_step, long *p
     if (erc != 0) return -1;
     if (d->rel_changes == 0) {
       hlc_log(d, HLC_LOG_DEBUG, "event t = %.12g: cycle resolved by a consistent combination of "
-              "%d relations (%d changed)", (double)t, k, popcount(mask));
+              "%d relations (%d changed)", (double)t, k, __builtin_popcount(mask));
       return 1;
     }
   }
@@ -186,7 +180,7 @@ static int resolve_pre_cycle(hlc_data *d, hlc_real t, const hlc_real *a, const h
       if (r > 0)
         hlc_log(d, HLC_LOG_DEBUG, "event t = %.12g: a cycle of pre() resolved by a consistent "
                 "combination of %d discrete values (%d of the newer)", (double)t, k,
-                popcount(mask));
+                __builtin_popcount(mask));
       return r;
     }
   } while ((mask = next_mask(mask, k)) != 0 && *passes - start < CYCLE_MAX_PASSES);
