@@ -42,6 +42,7 @@ class CodegenOptions:
     max_function_stmts: int = 300  # toolchain.md §3: 100-500 statements per function
     max_file_stmts: int = 2500     # <= 5,000 per file; smaller files compile in parallel
     cse: bool = True
+    loops: bool = True             # repeated statements rerolled into loops (reroll.py)
     jacobian: bool = True          # forward-mode analytic Jacobian (else runtime FD)
     sparse_from_states: int = 32   # KLU from this many states up (toolchain.md §2)
     tangent_segment_ops: int = 100  # operations per Jacobian tangent segment (jacobian.py)
@@ -49,7 +50,8 @@ class CodegenOptions:
 
     def banner(self) -> str:
         return (f"functions <= {self.max_function_stmts} statements, files <= "
-                f"{self.max_file_stmts}, cse {'on' if self.cse else 'off'}, jacobian "
+                f"{self.max_file_stmts}, cse {'on' if self.cse else 'off'}, loops "
+                f"{'on' if self.loops else 'off'}, jacobian "
                 f"{'forward-mode' if self.jacobian else 'finite differences'} (tangent "
                 f"segments of {self.tangent_segment_ops} operations where a group runs at most "
                 f"{self.tangent_max_share:g} of them)")
@@ -98,7 +100,7 @@ class ContextBuilder:
         self.opt = options
         self.storage = Storage(self._all_names())
         self.lowerer = Lowerer(self.storage, max_stmts=options.max_function_stmts,
-                               cse=options.cse)
+                               cse=options.cse, loops=options.loops)
         self.n_nls = 0
         self.lu_caches: dict[tuple[Any, ...], Any] = {}  # (matrix, mixed) -> see _lu_cache
         self.event_constant: set[str] = set()  # names assigned from event-constant values

@@ -16,6 +16,7 @@ from operator precedence, so the C text evaluates the expression in the order pr
 
 from __future__ import annotations
 
+import re
 from typing import Callable, Mapping
 
 import symengine as se
@@ -44,6 +45,28 @@ _CONSTANTS = {"Pi": 3.141592653589793, "Exp1": 2.718281828459045,
               "Catalan": 0.915965594177219}
 
 Access = Mapping[str, tuple[str, str | None]]  # name -> (C text, local array it uses or None)
+
+
+# the numbers that differ between instances of a component: array indices and temporaries
+NUMBERED = re.compile(r"((?<=\[)\d+(?=\])|(?<=\bq)\d+\b)")
+_NO_DIGITS = str.maketrans("", "", "0123456789")
+
+
+def _sorted_operands(texts: list[str]) -> list[int]:
+    """The order in which the operands of a sum or product are printed: by their text without
+    array indices and temporary numbers, then by those numbers.  Not symengine's order, which
+    follows the hashes of the names: so instances of one component print alike, differing
+    only in those numbers (`reroll` makes loops of them), and a result does not depend on
+    what its components are called.  (Their text without any digits decides at once when
+    those all differ.)"""
+    quick = [t.translate(_NO_DIGITS) for t in texts]
+    if len(set(quick)) == len(quick):
+        return sorted(range(len(texts)), key=quick.__getitem__)
+
+    def key(k: int) -> tuple[str, tuple[int, ...]]:
+        pieces = NUMBERED.split(texts[k])
+        return "\0".join(pieces[0::2]), tuple(map(int, pieces[1::2]))
+    return sorted(range(len(texts)), key=key)
 
 
 def _wrap(text_prec: tuple[str, int], above: int) -> str:
@@ -148,8 +171,12 @@ class CPrinter:
     # ---------------------------------------------------------------- arithmetic
     def _print_Add(self, e) -> tuple[str, int]:
         parts: list[str] = []
-        for k, a in enumerate(e.args):
-            neg, text, prec = self._term(a)
+        terms = [self._term(a) for a in e.args]
+        pos = [k for k, t in enumerate(terms) if not t[0]]  # positive summands first
+        neg = [k for k, t in enumerate(terms) if t[0]]
+        terms = [terms[pos[k]] for k in _sorted_operands([terms[k][1] for k in pos])] + \
+                [terms[neg[k]] for k in _sorted_operands([terms[k][1] for k in neg])]
+        for k, (neg, text, prec) in enumerate(terms):
             if neg:
                 body = text if prec >= MUL else f"({text})"
                 parts.append(("-" if k == 0 else " - ") + body)
@@ -201,6 +228,8 @@ class CPrinter:
                     continue
             text, prec = self._p(a)
             num.append(text if prec >= MUL and not text.startswith("-") else f"({text})")
+        if len(num) > 1:
+            num = [num[k] for k in _sorted_operands(num)]
         text = "*".join(num) if num else "1.0"
         if den:
             text += "/" + (den[0] if len(den) == 1 else "(" + "*".join(den) + ")")

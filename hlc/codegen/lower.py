@@ -25,6 +25,7 @@ import symengine as se
 from hlc.codegen.cprinter import CPrinter
 from hlc.codegen.errors import CodegenError
 from hlc.codegen.literals import c_comment
+from hlc.codegen.reroll import Line, Loop, reroll
 from hlc.ir.plan import Assign
 
 Expr = Any
@@ -147,6 +148,22 @@ class Storage:
 # ------------------------------------------------------------------------------------------
 
 @dataclass(slots=True)
+class _Element:
+    """What a part is cut from: a printed statement or loop (`printed`, with the locals it
+    uses), a raw statement, a statement of a window too big for one part (`stmt`, printed
+    with the part), or such a window whole (`big`, before it is cut).  `weight`: emitted
+    statements; `safe_after`: no local temporary lives across its end."""
+
+    weight: int
+    safe_after: bool
+    printed: Line | Loop | None = None
+    uses: set[str] = field(default_factory=set)
+    raw: Raw | None = None
+    stmt: _Stmt | None = None
+    big: list[_Stmt] | None = None
+
+
+@dataclass(slots=True)
 class _Stmt:
     kind: str  # "tmp" | "set" | "raw"
     target: Any  # temp id (tmp), name (set), Raw (raw)
@@ -155,13 +172,65 @@ class _Stmt:
     group: dict[str, int] | None  # cse name -> global temp id
 
 
+def _inline_negations(repl: list[tuple[Any, Expr]],
+                      reduced: list[Expr]) -> tuple[list[tuple[Any, Expr]], list[Expr]]:
+    """cse's output without temporaries that only negate a symbol (``q = -v[10]``): their
+    readers negate in place (exact, and free).  Such a temporary, shared by the equations of
+    two neighbouring instances, would keep `reroll` from making a loop of them."""
+    trivial: dict[Any, Expr] = {}
+    kept: list[tuple[Any, Expr]] = []
+    for sym, ex in repl:
+        if trivial:
+            ex = ex.xreplace(trivial)
+        if isinstance(ex, se.Mul) and len(ex.args) == 2 and ex.args[0] == -1 \
+                and isinstance(ex.args[1], se.Symbol):
+            trivial[sym] = ex
+        else:
+            kept.append((sym, ex))
+    if not trivial:
+        return repl, reduced
+    return kept, [r.xreplace(trivial) for r in reduced]
+
+
+def _temps_by_first_use(printed: list[tuple[Line, set[str]]]) -> list[tuple[Line, set[str]]]:
+    """The temporaries emitted before a statement, reordered by their first use in its
+    printed text (depth first: a temporary after those it reads).  cse's order follows the
+    hashes of the names; this one is the same for every instance of a component."""
+    out: list[tuple[Line, set[str]]] = []
+    i = 0
+    while i < len(printed):
+        j = i
+        while j < len(printed) and printed[j][0].defines is not None:
+            j += 1
+        if j - i > 1 and j < len(printed):
+            pending = {item[0].defines: item for item in printed[i:j]}
+            order: list[tuple[Line, set[str]]] = []
+
+            def visit(line: Line) -> None:
+                for t in line.temps:
+                    item = pending.pop(t, None) if t != line.defines else None
+                    if item is not None:
+                        visit(item[0])
+                        order.append(item)
+
+            visit(printed[j][0])
+            out += order + [item for item in printed[i:j] if item[0].defines in pending]
+        else:
+            out += printed[i:j]
+        out += printed[j:j + 1]
+        i = j + 1
+    return out
+
+
 class Lowerer:
     """Turns sequences into parts; one per generated model (temp ids are model-wide)."""
 
-    def __init__(self, storage: Storage, *, max_stmts: int = 300, cse: bool = True):
+    def __init__(self, storage: Storage, *, max_stmts: int = 300, cse: bool = True,
+                 loops: bool = True):
         self.storage = storage
         self.max_stmts = max_stmts
         self.cse = cse
+        self.loops = loops  # reroll repeated statements into loops (reroll.py)
         self.printer = CPrinter(storage.access)
         self._next_temp = 0
         self._window = max(1, max_stmts * 2 // 3)
@@ -172,6 +241,7 @@ class Lowerer:
         if not self.cse:
             return [_Stmt("set", u.target, u.expr, [], None) for u in units]
         repl, reduced = se.cse(exprs)
+        repl, reduced = _inline_negations(repl, reduced)
         if not repl:
             return [_Stmt("set", u.target, r, [], None) for u, r in zip(units, reduced)]
         base = self._next_temp
@@ -219,99 +289,165 @@ class Lowerer:
 
     # ---------------------------------------------------------------- parts
     def lower(self, seq: Sequence) -> list[Part]:
-        blocks: list[list[_Stmt]] = []
+        """The parts of `seq`: windows of cse'd statements, printed and rerolled where they
+        fit a part, cut into parts of at most `max_stmts` emitted statements."""
+        elements: list[_Element] = []
         run: list[Assign] = []
         for item in seq.items:
             if isinstance(item, Assign):
                 run.append(item)
                 continue
             if run:
-                blocks.extend(self._windows(run))
+                elements.extend(self._window_elements(run))
                 run = []
-            blocks.append([_Stmt("raw", item, None, [], None)])
+            elements.append(_Element(1, True, raw=item))
         if run:
-            blocks.extend(self._windows(run))
+            elements.extend(self._window_elements(run))
 
-        # cut into parts, on window boundaries unless a window alone is too big
-        chunks: list[list[_Stmt]] = []
-        cur: list[_Stmt] = []
-        for blk in blocks:
-            if cur and len(cur) + len(blk) > self.max_stmts:
-                chunks.append(cur)
-                cur = []
-            if len(blk) > self.max_stmts:
-                for k in range(0, len(blk), self.max_stmts):
-                    piece = blk[k:k + self.max_stmts]
-                    if len(piece) == self.max_stmts:
-                        chunks.append(piece)
-                    else:
-                        cur = piece
-            else:
-                cur.extend(blk)
+        # cut into parts at safe places (no local temporary lives across), windows too big
+        # for one part into pieces (their temporaries read in another piece are spilled)
+        chunks: list[list[_Element]] = []
+        cur: list[_Element] = []
+        weight = 0
+        safe = 0  # elements of cur up to the last safe cut
+        for el in elements:
+            if el.big is not None:
+                if cur:
+                    chunks.append(cur)
+                blk = el.big
+                pieces = [blk[k:k + self.max_stmts] for k in range(0, len(blk), self.max_stmts)]
+                chunks.extend([_Element(1, False, stmt=st) for st in piece] for piece in pieces[:-1])
+                cur = [_Element(1, False, stmt=st) for st in pieces[-1]]
+                weight, safe = len(cur), len(cur)
+                continue
+            if cur and weight + el.weight > self.max_stmts and safe:
+                chunks.append(cur[:safe])
+                cur = cur[safe:]
+                weight, safe = sum(e.weight for e in cur), 0
+            cur.append(el)
+            weight += el.weight
+            if el.safe_after:
+                safe = len(cur)
         if cur:
             chunks.append(cur)
 
-        # temporaries read outside the part that defines them live in the work array
+        # temporaries of big windows read outside the part that defines them: work array
         defined_in: dict[int, int] = {}
         for ci, chunk in enumerate(chunks):
-            for st in chunk:
-                if st.kind == "tmp":
-                    defined_in[st.target] = ci
+            for el in chunk:
+                if el.stmt is not None and el.stmt.kind == "tmp":
+                    defined_in[el.stmt.target] = ci
         spill: dict[int, int] = {}
         for ci, chunk in enumerate(chunks):
-            for st in chunk:
-                for tid in st.temps:
+            for el in chunk:
+                for tid in el.stmt.temps if el.stmt is not None else ():
                     if defined_in[tid] != ci and tid not in spill:
                         spill[tid] = self.storage.alloc(1)
 
-        parts = []
-        for ci, chunk in enumerate(chunks):
-            parts.append(self._print_part(f"hlcg_{seq.name}_{ci}", chunk, spill))
-        return parts
+        return [self._print_part(f"hlcg_{seq.name}_{ci}", chunk, spill)
+                for ci, chunk in enumerate(chunks)]
+
+    def _window_elements(self, units: list[Assign]) -> list[_Element]:
+        """The windows of a run of assignments as elements: windows that fit one part printed
+        (temporaries as locals) and rerolled together, bigger ones as they are."""
+        out: list[_Element] = []
+        small: list[list[_Stmt]] = []
+        for blk in self._windows(units):
+            if len(blk) <= self.max_stmts:
+                small.append(blk)
+                continue
+            out.extend(self._rerolled(small))
+            small = []
+            out.append(_Element(len(blk), True, big=blk))
+        out.extend(self._rerolled(small))
+        return out
+
+    def _rerolled(self, blocks: list[list[_Stmt]]) -> list[_Element]:
+        printed: list[tuple[Line, set[str]]] = []
+        overlays: dict[int, dict[str, tuple[str, str | None]]] = {}
+        for blk in blocks:
+            for st in blk:
+                text, comment, used = self._print_stmt(st, {}, overlays)
+                printed.append((Line(text, comment, st.target if st.kind == "tmp" else None),
+                                used))
+        printed = _temps_by_first_use(printed)
+        lines = [line for line, _ in printed]
+        uses = [used for _, used in printed]
+        items = reroll(lines) if self.loops else list(lines)
+        # a cut after an item is safe when no local temporary defined before is read after
+        last_read: dict[int, int] = {}
+        for pos, line in enumerate(lines):
+            for t in line.temps:
+                last_read[t] = pos
+        out: list[_Element] = []
+        pos, live_until = 0, -1
+        for item in items:
+            n = item.n_stmts * item.count if isinstance(item, Loop) else 1
+            used = set().union(*uses[pos:pos + n])
+            for line in lines[pos:pos + n]:
+                if line.defines is not None:
+                    live_until = max(live_until, last_read.get(line.defines, -1))
+            pos += n
+            weight = item.n_stmts + 1 if isinstance(item, Loop) else 1
+            out.append(_Element(weight, live_until < pos, printed=item, uses=used))
+        return out
+
+    def _print_stmt(self, st: _Stmt, spill: dict[int, int],
+                    overlays: dict[int, dict[str, tuple[str, str | None]]]
+                    ) -> tuple[str, str | None, set[str]]:
+        """(C statement, comment or None, locals used) of an assignment or temporary;
+        `overlays` caches the temporaries' accessors per cse group (one per caller)."""
+        pr = self.printer
+        pr.used = set()
+        if st.group is not None:
+            ov = overlays.get(id(st.group))
+            if ov is None:
+                ov = {n: self._temp_access(t, spill) for n, t in st.group.items()}
+                overlays[id(st.group)] = ov
+            pr.overlay = ov
+        else:
+            pr.overlay = {}
+        rhs = pr.doprint(st.expr)
+        pr.overlay = {}
+        if st.kind == "tmp":
+            text, kind = self._temp_access(st.target, spill)
+            if kind:
+                pr.used.add(kind)
+                return f"{text} = {rhs};", None, pr.used
+            return f"const hlc_real {text} = {rhs};", None, pr.used
+        acc = self.storage.access.get(st.target)
+        if acc is None:
+            raise CodegenError(f"no storage for the target {st.target!r}")
+        text, kind = acc
+        text = self.storage.lvalue.get(st.target, text)
+        if kind:
+            pr.used.add(kind)
+        if st.target in self.storage.int_targets:
+            rhs = f"(hlc_int)({rhs})"
+        return f"{text} = {rhs};", self.storage.comment.get(st.target), pr.used
 
     def _temp_access(self, tid: int, spill: dict[int, int]) -> tuple[str, str | None]:
         k = spill.get(tid)
         return (f"w[{k}]", "w") if k is not None else (f"q{tid}", None)
 
-    def _print_part(self, name: str, chunk: list[_Stmt], spill: dict[int, int]) -> Part:
-        pr = self.printer
-        pr.used = set()
-        overlays: dict[int, dict[str, tuple[str, str | None]]] = {}
+    def _print_part(self, name: str, chunk: list[_Element], spill: dict[int, int]) -> Part:
         lines: list[str] = []
-        st_access = self.storage.access
-        for st in chunk:
-            if st.kind == "raw":
-                lines.extend(st.target.lines)
-                pr.used.update(st.target.uses)
-                continue
-            if st.group is not None:
-                ov = overlays.get(id(st.group))
-                if ov is None:
-                    ov = {n: self._temp_access(t, spill) for n, t in st.group.items()}
-                    overlays[id(st.group)] = ov
-                pr.overlay = ov
+        used: set[str] = set()
+        overlays: dict[int, dict[str, tuple[str, str | None]]] = {}
+        for el in chunk:
+            if el.raw is not None:
+                lines.extend(el.raw.lines)
+                used.update(el.raw.uses)
+            elif el.stmt is not None:
+                text, comment, u = self._print_stmt(el.stmt, spill, overlays)
+                lines.append(text + (f" /* {comment} */" if comment else ""))
+                used |= u
+            elif isinstance(el.printed, Loop):
+                lines.extend(el.printed.lines)
+                used |= el.uses
             else:
-                pr.overlay = {}
-            rhs = pr.doprint(st.expr)
-            if st.kind == "tmp":
-                text, kind = self._temp_access(st.target, spill)
-                if kind:
-                    pr.used.add(kind)
-                    lines.append(f"{text} = {rhs};")
-                else:
-                    lines.append(f"const hlc_real {text} = {rhs};")
-                continue
-            acc = st_access.get(st.target)
-            if acc is None:
-                raise CodegenError(f"no storage for the target {st.target!r}")
-            text, kind = acc
-            text = self.storage.lvalue.get(st.target, text)
-            if kind:
-                pr.used.add(kind)
-            if st.target in self.storage.int_targets:
-                rhs = f"(hlc_int)({rhs})"
-            comment = self.storage.comment.get(st.target)
-            lines.append(f"{text} = {rhs};" + (f" /* {comment} */" if comment else ""))
-        decls = [decl for key, decl in LOCALS.items() if key in pr.used] or ["(void)e;"]
-        pr.overlay = {}
-        return Part(name, decls, lines, len(chunk))
+                line = el.printed
+                lines.append(line.text + (f" /* {line.comment} */" if line.comment else ""))
+                used |= el.uses
+        decls = [decl for key, decl in LOCALS.items() if key in used] or ["(void)e;"]
+        return Part(name, decls, lines, sum(el.weight for el in chunk))
