@@ -54,14 +54,16 @@ class Line:
     temps: tuple[int, ...] = ()  # temporaries in the text, in order (the defined one too)
 
     def __post_init__(self) -> None:
-        self.pieces = NUMBERED.split(self.text)
-        texts = self.pieces[0::2]
-        self.shape = "\0".join(texts)
-        nums = self.pieces[1::2]
-        if not nums:
+        pieces = self.pieces = NUMBERED.split(self.text)
+        if len(pieces) == 1:
+            self.shape = self.text
             return
-        self.indices = tuple(int(n) for t, n in zip(texts, nums) if t[-1] == "[")
-        self.temps = tuple(int(n) for t, n in zip(texts, nums) if t[-1] == "q")
+        self.shape = "\0".join(pieces[0::2])
+        indices: list[int] = []
+        temps: list[int] = []
+        for j in range(1, len(pieces), 2):
+            (indices if pieces[j - 1][-1] == "[" else temps).append(int(pieces[j]))
+        self.indices, self.temps = tuple(indices), tuple(temps)
 
 
 @dataclass(slots=True)
@@ -91,16 +93,21 @@ class _Block:
         self.offsets = [0]  # of each statement's indices in `flat`
         flat: list[int] = []
         for pos, line in enumerate(lines):
-            back = [pos - defined[t] for t in line.temps if t != line.defines and t in defined]
-            external = any(t != line.defines and t not in defined for t in line.temps)
-            key = line.shape + "\1" + ",".join(map(str, back)) + ("\2" if external else "")
+            reads = [t for t in line.temps if t != line.defines]
+            if reads:
+                back = [pos - defined[t] for t in reads if t in defined]
+                external = len(back) < len(reads)
+                key = line.shape + "\1" + ",".join(map(str, back)) + ("\2" if external else "")
+                self.reach.append(-1 if external else pos - max(back, default=0))
+                for d in back:
+                    self.escape[pos - d] = pos
+            else:
+                key = line.shape
+                self.reach.append(pos)
             self.ids.append(keys.setdefault(key, len(keys)))
-            self.reach.append(-1 if external else pos - max(back, default=0))
-            for d in back:
-                self.escape[pos - d] = pos
             if line.defines is not None:
                 defined[line.defines] = pos
-            flat.extend(line.indices)
+            flat += line.indices
             self.offsets.append(len(flat))
         self.flat = np.array(flat, dtype=np.int64)
 
