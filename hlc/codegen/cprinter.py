@@ -11,7 +11,9 @@ divisions (``1.0/3.0``), products with negative integer/rational powers as divis
 integer powers of a symbol as repeated multiplication (``x*x*x``), other powers with ``pow``
 (``sqrt``/``exp`` where they apply), Piecewise as nested ``?:``, relationals and And/Or/Not as C
 operators, Abs -> fabs, sign -> hlc_sign (hlc_rt.h), Min/Max -> fmin/fmax.  Parentheses come
-from operator precedence, so the C text evaluates the expression in the order printed.
+from operator precedence, so the C text evaluates the expression in the order printed.  The
+operands of a sum (positive terms first) or product are printed in a canonical order
+(`_sorted_operands`), not symengine's.
 """
 
 from __future__ import annotations
@@ -60,6 +62,8 @@ def _sorted_operands(texts: list[str]) -> list[int]:
     what its components are called.  (Their text without any digits decides at once when
     those all differ.)"""
     quick = [t.translate(_NO_DIGITS) for t in texts]
+    if len(quick) == 2 and quick[0] != quick[1]:
+        return [0, 1] if quick[0] < quick[1] else [1, 0]
     if len(set(quick)) == len(quick):
         return sorted(range(len(texts)), key=quick.__getitem__)
 

@@ -13,6 +13,12 @@ same window, so hoisting all of them to the top would read values before they ar
 A temporary that ends up used in another part than the one defining it (only when a single
 window is too big for one part) is stored in the work array instead of a local (``w[k]``):
 values cross function boundaries through d->v / d->work, never through globals.
+
+The windows that fit one part are printed at once (temporaries in the order of their first
+use, so that every instance of a component prints alike) and rerolled together: runs of
+statements that repeat with shifted indices become loops (reroll.py).  Parts are then cut
+where no local temporary lives across, and a loop counts as its body's statements: gcc's
+cost is the code it compiles, not the iterations.
 """
 
 from __future__ import annotations
@@ -189,7 +195,8 @@ def _inline_negations(repl: list[tuple[Any, Expr]],
             kept.append((sym, ex))
     if not trivial:
         return repl, reduced
-    return kept, [r.xreplace(trivial) for r in reduced]
+    return kept, [r if r.free_symbols.isdisjoint(trivial) else r.xreplace(trivial)
+                  for r in reduced]
 
 
 def _temps_by_first_use(printed: list[tuple[Line, set[str]]]) -> list[tuple[Line, set[str]]]:

@@ -6,18 +6,19 @@ flattens into the same few statements over and over, each time with other indice
     v[7] = x[2] - x[0];       v[20] = x[4] - x[2];       v[33] = x[6] - x[4];  ...
 
 Unrolled, a 1,000-segment chain's right-hand side is 0.6 MB of machine code, more than a
-core's L2 cache: it runs at the speed of instruction fetch from L3.  Here a run of R >= 4
-repetitions of a unit of k statements (at least 16 in all) whose indices differ by the same strides from one
-repetition to the next becomes one loop over the first unit::
+core's L2 cache: it runs at the speed of instruction fetch from L3.  Here a run of at least 4
+repetitions (and 16 statements) of a unit of k statements whose indices differ by the same
+strides from one repetition to the next becomes one loop over the first unit::
 
-    for (int32_t hlc_i = 0; hlc_i < 3; hlc_i++) {
+    for (int32_t hlc_i = 0; hlc_i < 1000; hlc_i++) {
       v[7 + 13*hlc_i] = x[2 + 2*hlc_i] - x[0 + 2*hlc_i];
+      ...
     }
 
 The loop runs the same operations in the same order as the unrolled statements, so results
 are bit-identical.  A unit's common-subexpression temporaries (``const hlc_real q12 = ...``)
-become locals of the loop body; a unit qualifies only if each of its temporaries is read
-inside it alone, or is one defined before the run and read at the same place by every unit.
+become locals of the loop body; a unit qualifies only if its temporaries are read inside it
+alone, and it reads none from before it.
 
 Works on printed C statements (`Line`): the shape of a statement is its text with the array
 indices and temporary numbers taken out.  `reroll` is linear in practice: each statement is
@@ -31,7 +32,6 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from hlc.codegen.cprinter import NUMBERED
-
 
 MIN_REPEATS = 4  # fewer repetitions stay unrolled,
 MIN_STATEMENTS = 16  # and so do runs of fewer statements (a loop's own cost is not worth it)
