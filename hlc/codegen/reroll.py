@@ -29,8 +29,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-import numpy as np
-
 from hlc.codegen.cprinter import NUMBERED
 
 MIN_REPEATS = 4  # fewer repetitions stay unrolled,
@@ -109,31 +107,33 @@ class _Block:
                 defined[line.defines] = pos
             flat += line.indices
             self.offsets.append(len(flat))
-        self.flat = np.array(flat, dtype=np.int64)
+        self.flat = flat
 
-    def run(self, i: int, k: int) -> tuple[int, np.ndarray] | None:
+    def run(self, i: int, k: int) -> tuple[int, list[int]] | None:
         """The longest valid run of units of k statements from i: (repetitions, strides)."""
-        ids, n = self.ids, len(self.lines)
+        ids, n, off, flat = self.ids, len(self.lines), self.offsets, self.flat
         unit = ids[i:i + k]
         reps = 1
         while i + (reps + 1) * k <= n and ids[i + reps * k:i + (reps + 1) * k] == unit:
             reps += 1
-        if reps < MIN_REPEATS or min(self.reach[i:i + k]) < i:
+        if reps < MIN_REPEATS or reps * k < MIN_STATEMENTS or min(self.reach[i:i + k]) < i:
             return None  # (equal keys: every unit reads before itself if the first does)
-        m = self.offsets[i + k] - self.offsets[i]
-        table = self.flat[self.offsets[i]:self.offsets[i + reps * k]].reshape(reps, m)
-        steps = np.diff(table, axis=0)
-        bad = np.flatnonzero((steps != steps[0]).any(axis=1))
-        if len(bad):
-            reps = int(bad[0]) + 1  # units 0..bad[0]+1 share the strides of the first step
+        prev = flat[off[i + k]:off[i + 2 * k]]
+        strides = [b - a for a, b in zip(flat[off[i]:off[i + k]], prev)]
+        for u in range(2, reps):
+            cur = flat[off[i + u * k]:off[i + (u + 1) * k]]
+            if any(b - a != s for a, b, s in zip(prev, cur, strides)):
+                reps = u  # units 0..u-1 share the strides
+                break
+            prev = cur
         # the last unit's temporaries must not be read after the run (earlier units' are
         # not: their readers would be in the next unit, which reads as the first does)
         while reps >= MIN_REPEATS and max(self.escape[i + (reps - 1) * k:i + reps * k]) \
                 >= i + reps * k:
             reps -= 1
-        if reps < MIN_REPEATS:
+        if reps < MIN_REPEATS or reps * k < MIN_STATEMENTS:
             return None
-        return reps, steps[0] if m else np.zeros(0, dtype=np.int64)
+        return reps, strides
 
 
 def _index_text(base: int, stride: int) -> str:
@@ -146,14 +146,14 @@ def _index_text(base: int, stride: int) -> str:
     return f"{base} - {-stride}*{LOOP_INDEX}"
 
 
-def _loop(lines: list[Line], i: int, k: int, reps: int, strides: np.ndarray) -> Loop:
+def _loop(lines: list[Line], i: int, k: int, reps: int, strides: list[int]) -> Loop:
     body: list[str] = []
     s = 0
     for line in lines[i:i + k]:
         pieces = list(line.pieces)
         for j in range(1, len(pieces), 2):
             if pieces[j - 1][-1] == "[":
-                pieces[j] = _index_text(int(pieces[j]), int(strides[s]))
+                pieces[j] = _index_text(int(pieces[j]), strides[s])
                 s += 1
         body.append("  " + "".join(pieces))
     names = [line.comment for line in lines[i:i + k] if line.comment]
@@ -173,17 +173,18 @@ def reroll(lines: list[Line]) -> list[Line | Loop]:
         following[pos] = seen.get(ids[pos], -1)
         seen[ids[pos]] = pos
     out: list[Line | Loop] = []
-    i = 0
-    while i < len(lines):
-        best: tuple[int, int, np.ndarray] | None = None
-        j = following[i]
+    i, n = 0, len(lines)
+    while i < n:
+        best: tuple[int, int, list[int]] | None = None
+        first, j = ids[i], following[i]
         while j != -1 and j - i <= MAX_BODY:
             k = j - i
-            run = block.run(i, k)
-            if run is not None and run[0] * k >= MIN_STATEMENTS and \
-                    (best is None or run[0] * k > best[0] * best[1]):
-                best = (k, run[0], run[1])
             j = following[j]
+            if i + 4 * k > n or ids[i + 2 * k] != first or ids[i + 3 * k] != first:
+                continue  # (most candidates: MIN_REPEATS = 4 first statements differ)
+            run = block.run(i, k)
+            if run is not None and (best is None or run[0] * k > best[0] * best[1]):
+                best = (k, run[0], run[1])
         if best is None:
             out.append(lines[i])
             i += 1
