@@ -176,10 +176,10 @@ class CPrinter:
     def _print_Add(self, e) -> tuple[str, int]:
         parts: list[str] = []
         terms = [self._term(a) for a in e.args]
-        pos = [k for k, t in enumerate(terms) if not t[0]]  # positive summands first
-        neg = [k for k, t in enumerate(terms) if t[0]]
-        terms = [terms[pos[k]] for k in _sorted_operands([terms[k][1] for k in pos])] + \
-                [terms[neg[k]] for k in _sorted_operands([terms[k][1] for k in neg])]
+        plus = [t for t in terms if not t[0]]  # positive summands first
+        minus = [t for t in terms if t[0]]
+        terms = [plus[k] for k in _sorted_operands([t[1] for t in plus])] + \
+                [minus[k] for k in _sorted_operands([t[1] for t in minus])]
         for k, (neg, text, prec) in enumerate(terms):
             if neg:
                 body = text if prec >= MUL else f"({text})"
@@ -234,6 +234,8 @@ class CPrinter:
             num.append(text if prec >= MUL and not text.startswith("-") else f"({text})")
         if len(num) > 1:
             num = [num[k] for k in _sorted_operands(num)]
+        if len(den) > 1:
+            den = [den[k] for k in _sorted_operands(den)]
         text = "*".join(num) if num else "1.0"
         if den:
             text += "/" + (den[0] if len(den) == 1 else "(" + "*".join(den) + ")")

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import pytest
 import symengine as se
 
@@ -37,7 +39,7 @@ CASES = [
     (se.exp(x), "exp(x[0])"),
     # products with negative powers become one division; rationals are double divisions
     (x / 3, "x[0]/3.0"),
-    (2 * x / (3 * y * z), "2.0*x[0]/(3.0*v[1]*p[0])"),
+    (2 * x / (3 * y * z), "2.0*x[0]/(3.0*p[0]*v[1])"),
     (-2.5 * x * y**-2, "-2.5*x[0]/(v[1]*v[1])"),
     ((x + 1) / (y - 1), "(1.0 + x[0])/(v[1] - 1.0)"),
     (se.Rational(1, 3), "1.0/3.0"),
@@ -120,3 +122,17 @@ def test_doubles_round_trip(value):
     text = c_double(value)
     assert float(text) == value and (str(value).startswith("-") == text.startswith("-"))
     assert "." in text or "e" in text
+
+
+def test_instances_of_a_component_print_alike_whatever_their_names():
+    """symengine orders the operands of each instance's sums and products by the hashes of its
+    names; the printer by their shapes, then their indices: 40 instances, one text but for
+    the indices (what reroll.py makes a loop of)."""
+    texts = set()
+    for i in range(40):
+        a, b, c, d = se.symbols(f"s{i}.a s{i}.b s{i}.c s{i}.d")
+        access = {f"s{i}.a": (f"x[{i}]", "x"), f"s{i}.b": (f"v[{2 * i}]", "v"),
+                  f"s{i}.c": (f"p[{3 * i}]", "p"), f"s{i}.d": (f"v[{2 * i + 1}]", "v")}
+        expr = a * b * c + c * se.tanh(a / d) - b / (c * d) + 3 * d - a * d
+        texts.add(re.sub(r"\[\d+\]", "[]", CPrinter(access).doprint(expr)))
+    assert len(texts) == 1
