@@ -126,11 +126,14 @@ class _Block:
                 reps = u  # units 0..u-1 share the strides
                 break
             prev = cur
-        # the last unit's temporaries must not be read after the run (earlier units' are
-        # not: their readers would be in the next unit, which reads as the first does)
-        while reps >= MIN_REPEATS and max(self.escape[i + (reps - 1) * k:i + reps * k]) \
-                >= i + reps * k:
-            reps -= 1
+        # no temporary of the run may be read after it: the most units whose readers all
+        # come before their end
+        valid, top = 0, -1
+        for u in range(reps):
+            top = max(top, max(self.escape[i + u * k:i + (u + 1) * k]))
+            if top < i + (u + 1) * k:
+                valid = u + 1
+        reps = valid
         if reps < MIN_REPEATS or reps * k < MIN_STATEMENTS:
             return None
         return reps, strides
@@ -180,8 +183,9 @@ def reroll(lines: list[Line]) -> list[Line | Loop]:
         while j != -1 and j - i <= MAX_BODY:
             k = j - i
             j = following[j]
-            if i + 4 * k > n or ids[i + 2 * k] != first or ids[i + 3 * k] != first:
-                continue  # (most candidates: MIN_REPEATS = 4 first statements differ)
+            last = i + (MIN_REPEATS - 1) * k  # (MIN_REPEATS >= 3)
+            if last >= n or ids[last] != first or ids[i + 2 * k] != first:
+                continue  # most candidates: a first statement of the later units differs
             run = block.run(i, k)
             if run is not None and (best is None or run[0] * k > best[0] * best[1]):
                 best = (k, run[0], run[1])

@@ -73,6 +73,13 @@ def test_a_temporary_read_after_the_run_keeps_its_unit_unrolled():
     assert [o.text for o in out[1:]] == [line.text for line in lines[18:]]
 
 
+def test_a_temporary_of_an_earlier_unit_read_after_the_run_ends_it_there():
+    lines = [s for i in range(10) for s in segment(i)] + [Line("v[1] = q112;")]  # q112: unit 6
+    out = reroll(lines)
+    assert isinstance(out[0], Loop) and out[0].count == 6
+    assert [o.text for o in out[1:]] == [line.text for line in lines[18:]]
+
+
 def test_a_temporary_from_before_the_run_is_not_shared_by_its_units():
     lines = [Line("const hlc_real q1 = p[0]*p[0];", defines=1)]
     lines += [Line(f"v[{i}] = q1*w[{i}];") for i in range(20)]
