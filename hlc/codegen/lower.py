@@ -370,6 +370,9 @@ class Lowerer:
         return out
 
     def _rerolled(self, blocks: list[list[_Stmt]]) -> list[_Element]:
+        """Consecutive windows, each small enough for one part, printed (temporaries as
+        locals, by first use) and rerolled into loops where they repeat, as elements that
+        say where a part may end."""
         printed: list[tuple[Line, set[str]]] = []
         overlays: dict[int, dict[str, tuple[str, str | None]]] = {}
         for blk in blocks:
