@@ -83,6 +83,11 @@ class FileContext:
 # solved (when their LU cache is not current); larger ones by a callback shared by all sites.
 INLINE_ASSEMBLY = 16
 
+# Named quantities (descriptor rows, about 100 bytes of C each) from which the main file holds
+# only the tables and run-once code: 4.4 MB of tables for a 1,000-segment chain, whose code
+# (0.4 MB, rolled into loops) then compiles beside them, at -O1 while they get -O0.
+TABLES_ALONE = 10_000
+
 # The first line of a file of run-once code (initialization); hlc.codegen.build compiles such
 # files at -O0: 1.5-2x faster to compile, and code that runs once gains nothing from -O1.
 COLD_MARKER = "/* hlc: run-once code (initialization), compiled at -O0 */"
@@ -658,9 +663,12 @@ class ContextBuilder:
 
     def _files(self) -> list[FileContext]:
         """Parts into files of at most `max_file_stmts` statements.  A model that needs more
-        than one file gets its run-once (cold) parts first, in files of their own."""
+        than one file, or whose descriptor tables are big (`TABLES_ALONE`), gets its run-once
+        (cold) parts first, in files of their own: the main file then holds the tables and
+        run-once code (compiled at -O0), the rest compiles beside it."""
         parts = self.parts
-        split = sum(q.n_stmts for q in parts) > self.opt.max_file_stmts
+        split = (sum(q.n_stmts for q in parts) > self.opt.max_file_stmts
+                 or len(self._all_names()) > TABLES_ALONE)
         if split:
             parts = [q for q in parts if q.cold] + [q for q in parts if not q.cold]
         files = [FileContext()]

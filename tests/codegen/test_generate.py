@@ -104,6 +104,17 @@ def test_functions_and_files_are_bounded():
             assert f"HLC_INTERNAL int {name}(hlc_eval *e);" in main
 
 
+def test_big_tables_leave_the_main_file_to_the_tables_and_run_once_code(monkeypatch):
+    import hlc.codegen.context as context
+    assert len(generate(plans.chain(20))) == 1  # a small model: one file
+    monkeypatch.setattr(context, "TABLES_ALONE", 100)  # chain(20) has ~200 names
+    files = generate(plans.chain(20))
+    main, *rest = files.values()
+    assert rest and context.COLD_MARKER in main[:4096]  # compiled at -O0 ...
+    assert not any(context.COLD_MARKER in text[:4096] for text in rest)  # ... the code at -O1
+    assert "int hlcg_ode_0(hlc_eval *e) {" in "".join(rest)
+
+
 def test_a_huge_expression_spills_temporaries_to_the_work_array():
     b = plans.PlanBuilder("Tests.Huge")
     x = b.state("x")
