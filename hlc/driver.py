@@ -229,7 +229,7 @@ def build_model(path: str | Path, model: str | None = None,
 def _prebuild_runtime(tc, extra_cflags: tuple[str, ...], cache_root: Path | None) -> None:
     from hlc.codegen.build import runtime_library
     try:
-        runtime_library(tc, extra_cflags=extra_cflags, cache_root=cache_root)
+        runtime_library(tc, extra_cflags=extra_cflags, cache_root=cache_root, background=True)
     except Exception:  # noqa: BLE001 -- build_files builds it again and reports the error
         pass
 

@@ -189,9 +189,17 @@ def _runtime_signature(tc: Toolchain, target: str, extra: tuple[str, ...]) -> li
     return parts
 
 
+# Prefix of the compiler commands of a build that runs beside the front end (`background`):
+# at a lower priority, gcc takes the core Python leaves free and no more (measured: with two
+# gcc at the same priority the aircraft's front end and passes took 7.0-8.3 s instead of 5.9).
+BACKGROUND = ("nice", "-n", "10")
+
+
 def runtime_library(tc: Toolchain, *, target: str = "exe", extra_cflags: tuple[str, ...] = (),
-                    cache_root: Path | None = None) -> tuple[Path, Path]:
-    """(libhlcrt.a, main_exe.o), compiled once per runtime/compiler/flags/SUNDIALS."""
+                    cache_root: Path | None = None, background: bool = False
+                    ) -> tuple[Path, Path]:
+    """(libhlcrt.a, main_exe.o), compiled once per runtime/compiler/flags/SUNDIALS;
+    `background`: at a lower CPU priority (see BACKGROUND)."""
     key = digest(_runtime_signature(tc, target, extra_cflags))
     with locked_entry(key, root=cache_root) as entry:
         lib, main_obj = entry.path / "libhlcrt.a", entry.path / "main_exe.o"
@@ -202,7 +210,8 @@ def runtime_library(tc: Toolchain, *, target: str = "exe", extra_cflags: tuple[s
         flags = tc.runtime_flags(extra_cflags)
         try:
             objs = [entry.path / (s.stem + ".o") for s in lib_src]
-            _parallel([[tc.cc, *flags, "-c", str(s), "-o", str(o)]
+            prefix = BACKGROUND if background and shutil.which(BACKGROUND[0]) else ()
+            _parallel([[*prefix, tc.cc, *flags, "-c", str(s), "-o", str(o)]
                        for s, o in zip(lib_src + exe_src, objs + [main_obj])], entry.path, log)
             lib.unlink(missing_ok=True)
             _run(["ar", "rcs", str(lib), *map(str, objs)], entry.path, log)

@@ -87,16 +87,19 @@ class ForwardMode:
         if not active:
             return None
         frozen = expr.atoms(*_NONSMOOTH)
+        # if-expressions no tangent flows into are held as symbols too: constant here, they
+        # leave no zero-valued branches to fold (friction modes nest them five deep)
+        held = [p for p in expr.atoms(se.Piecewise) if p.free_symbols.isdisjoint(active)]
         body, back = expr, {}
-        if frozen:
-            rep = {a: se.Dummy() for a in frozen}
+        if frozen or held:
+            rep = {a: se.Dummy() for a in [*frozen, *held]}
             body = expr.xreplace(rep)
             back = {d: a for a, d in rep.items()}
         terms = [body.diff(s) * tan[s.name] for s in active]
         if frozen:
             inside = body.free_symbols
             for d, a in back.items():
-                if d in inside:
+                if d in inside and a in frozen:
                     da = self._nonsmooth(a, tan)
                     if da is not None:
                         terms.append(body.diff(d) * da)

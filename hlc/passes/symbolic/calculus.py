@@ -7,6 +7,7 @@ an equation is solved for a variable only when it is linear in it, by the coeffi
 
 from __future__ import annotations
 
+from functools import lru_cache
 from typing import Any, Callable, Iterable
 
 import symengine as se
@@ -18,7 +19,12 @@ def diff(expr: Expr, var: Any) -> Expr:
     """d expr / d var, with abs/min/max as their piecewise forms and the piecewise-constant
     functions (sign, floor, ceil) treated as constants -- symengine leaves those as
     unevaluated `Derivative`s."""
-    if not _NONSMOOTH_NAMES.intersection(_function_names(expr)):
+    return _diff(expr, var, _parts(expr)[1])
+
+
+def _diff(expr: Expr, var: Any, nonsmooth: bool) -> Expr:
+    """`diff`, told whether expr may hold a nonsmooth function (False: it holds none)."""
+    if not nonsmooth:
         return se.diff(expr, var)
     frozen: dict[Any, Any] = {}
     smooth = _smooth_form(expr, frozen)
@@ -42,6 +48,16 @@ _NONSMOOTH_NAMES = {"abs", "max", "min", "sign", "floor", "ceiling"}
 
 def _function_names(e: Expr) -> set[str]:
     return {type(f).__name__.lower() for f in e.atoms(se.Function)} if e.args else set()
+
+
+@lru_cache(maxsize=256)
+def _parts(expr: Expr) -> tuple[tuple[tuple[Expr, set[Any]], ...], bool]:
+    """(expr's Piecewise parts with their free symbols, whether a nonsmooth function occurs
+    in it): asked once per expression, not once per variable it is differentiated by."""
+    if not expr.args:
+        return (), False
+    pieces = tuple((p, p.free_symbols) for p in expr.atoms(se.Piecewise))
+    return pieces, bool(_NONSMOOTH_NAMES.intersection(_function_names(expr)))
 
 
 def _smooth_form(e: Expr, frozen: dict[Any, Any]) -> Expr:
@@ -87,8 +103,18 @@ def _coefficient(expr: Expr, var: Any) -> Expr:
     """d expr / d var with every Piecewise whose branches agree folded: the derivative of an
     if-expression leaves ``Piecewise((0, c), (0, True))`` behind (MSL's backlash and loss
     equations, `initial()` branches), which made unknowns with the coefficient 1 look
-    unsolvable -- the aircraft had 938 linear systems instead of 218, most of them 1 x 1."""
-    return fold_piecewise(diff(expr, var))
+    unsolvable -- the aircraft had 938 linear systems instead of 218, most of them 1 x 1.
+
+    Piecewise parts free of `var` are held as symbols while differentiating, so they leave
+    no zero-valued Piecewise behind to fold (the aircraft's friction mode expressions nest
+    them five deep: folding their derivatives cost its build 1.6 s)."""
+    pieces, nonsmooth = _parts(expr)
+    held = {p: se.Symbol(f"__piece{i}") for i, (p, symbols) in enumerate(pieces)
+            if var not in symbols}
+    if not held:
+        return fold_piecewise(_diff(expr, var, nonsmooth))
+    d = _diff(expr.xreplace(held), var, nonsmooth)
+    return fold_piecewise(d.xreplace({s: p for p, s in held.items()}))
 
 
 def coefficient(expr: Expr, var: Any) -> tuple[Expr, Expr] | None:
@@ -168,12 +194,19 @@ def _has_piecewise(e: Expr) -> bool:
 
 def fold_piecewise(e: Expr) -> Expr:
     """`e` with every Piecewise whose branches are all the same value replaced by that value
-    (derivatives of if-expressions leave ``Piecewise((0, c), (0, True))`` behind)."""
-    if not e.args or not e.atoms(se.Piecewise):
-        return e
-    args = [fold_piecewise(a) for a in e.args]
-    if isinstance(e, se.Piecewise):
-        values = args[::2]
-        if all(v == values[0] for v in values[1:]):
-            return values[0]
-    return rebuild(e, args)
+    (derivatives of if-expressions leave ``Piecewise((0, c), (0, True))`` behind).
+
+    In rounds, each one `xreplace` of all the Piecewise parts found foldable: a part whose
+    values agree only once the parts inside them are folded goes in a later round (there
+    are as many as parts are nested). Folding each part's arguments first asked every part
+    for its own Piecewise atoms, which cost the aircraft's build 1-2 s."""
+    while e.args:
+        folded = {}
+        for p in e.atoms(se.Piecewise):
+            values = p.args[::2]
+            if all(v == values[0] for v in values[1:]):
+                folded[p] = values[0]
+        if not folded:
+            break
+        e = e.xreplace(folded)
+    return e
