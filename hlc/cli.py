@@ -309,7 +309,14 @@ def run(argv: list[str]) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point: runs the command in a thread with a large stack (deep models recurse)."""
+    """Entry point: runs the command in a thread with a large stack (deep models recurse).
+
+    As the process's own entry (no `argv`: the `hlc` script, ``python -m hlc``) it ends the
+    process itself once the command is done, without tearing down the interpreter: freeing
+    a large model's millions of objects one by one took the 1,000-segment chain's `hlc
+    build` 0.9 s after its work was done.  Every file is closed and every output flushed by
+    then (the commands use context managers; campaign databases autocommit)."""
+    process_entry = argv is None
     argv = list(sys.argv[1:] if argv is None else argv)
     result = [EXIT_INTERNAL]
     sys.setrecursionlimit(max(sys.getrecursionlimit(), 20000))
@@ -321,6 +328,13 @@ def main(argv: list[str] | None = None) -> int:
         worker.join()
     finally:
         threading.stack_size(old)
+    if process_entry:
+        for stream in (sys.stdout, sys.stderr):
+            try:
+                stream.flush()
+            except (OSError, ValueError):  # a closed pipe: nothing more to say
+                pass
+        os._exit(result[0])
     return result[0]
 
 

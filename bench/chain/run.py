@@ -12,10 +12,10 @@ hlc     build, in a fresh interpreter with a fresh build cache (``XDG_CACHE_HOME
                       model's own files (compile + link), both into the empty cache
           rebuild     `hlc build FILE -o EXE` run again (a new process, warm cache): the whole
                       pipeline up to C, then a cache hit instead of the C compiler
-          source-cache rebuild   `hlc.driver.build_model` in a new process (what `hlc build`
-                      does with the source-level cache): median of 3, no pipeline at all
-          cold end-to-end        `build_model` in a new process with an empty cache (the
-                      runtime library compiles on the second core while the front end runs)
+          source-cache rebuild   `hlc build FILE -o EXE` again, served by the source-level
+                      cache: median of 3, no pipeline at all
+          cold end-to-end        `hlc build FILE -o EXE` with an empty cache (the runtime
+                      library compiles on the second core while the front end runs)
         simulation: the built shared library loaded in this process (`hlc.api`), outputs = the
         2N states, best wall time of --repeats runs, and CVODE's statistics
 scipy   `solve_ivp(method="BDF")`, vectorized numpy rhs + analytic sparse (CSC) Jacobian
@@ -159,7 +159,7 @@ def hlc_build(n: int, path: Path, cache: Path, cap: float, rebuild_cap: float) -
     # the source-level cache (hlc.driver.build_model): a first call records the sources (the
     # pipeline runs, the C build is a hit), then each rebuild in a new process is served
     # without the pipeline; the median of 3 is reported
-    rebuild = [sys.executable, __file__, "_rebuild", str(path), str(cache / f"chain{n}")]
+    rebuild = [sys.executable, "-m", "hlc", "build", str(path), "-o", str(cache / f"chain{n}")]
     proc = subprocess.run(rebuild, env=env, capture_output=True, text=True, timeout=cap)
     if proc.returncode != 0:
         raise RuntimeError(f"build_model of N={n} failed:\n{proc.stdout}{proc.stderr}")
@@ -168,31 +168,23 @@ def hlc_build(n: int, path: Path, cache: Path, cap: float, rebuild_cap: float) -
         t0 = time.perf_counter()
         proc = subprocess.run(rebuild, env=env, capture_output=True, text=True, timeout=cap)
         runs.append(time.perf_counter() - t0)
-        if proc.returncode != 0 or "source cache hit" not in proc.stdout:
+        if proc.returncode != 0 or "cache hit" not in proc.stdout + proc.stderr:
             raise RuntimeError(f"rebuild of N={n} was no source-cache hit:\n{proc.stdout}"
                                f"{proc.stderr}")
     b["source_rebuild"], b["source_rebuild_runs"] = sorted(runs)[1], runs
-    # end to end, as `hlc build` runs it cold (hlc.driver.build_model in a new process, an
-    # empty cache: the runtime library compiles while the front end runs)
+    # end to end: `hlc build` cold (a new process, an empty cache: the runtime library
+    # compiles while the front end runs)
     cold = cache / "cold"
     t0 = time.perf_counter()
-    proc = subprocess.run([sys.executable, __file__, "_rebuild", str(path), str(cold / "exe")],
+    proc = subprocess.run([sys.executable, "-m", "hlc", "build", str(path), "-o",
+                           str(cache / f"chain{n}-cold")],
                           env={**os.environ, "XDG_CACHE_HOME": str(cold)}, capture_output=True,
                           text=True, timeout=cap)
     b["cold_e2e"] = time.perf_counter() - t0
-    if proc.returncode != 0 or " built " not in proc.stdout:
-        raise RuntimeError(f"cold build_model of N={n} failed:\n{proc.stdout}{proc.stderr}")
+    if proc.returncode != 0 or "compiled in" not in proc.stdout + proc.stderr:
+        raise RuntimeError(f"cold hlc build of N={n} failed:\n{proc.stdout}{proc.stderr}")
     shutil.rmtree(cold, ignore_errors=True)
     return b
-
-
-def rebuild_child(path: Path, out: Path) -> None:
-    """What `hlc build FILE -o OUT` does with the source-level cache (`build_model`)."""
-    from hlc.driver import build_model
-    out.parent.mkdir(parents=True, exist_ok=True)
-    built = build_model(path)
-    shutil.copyfile(built.build.exe, out)
-    print(f"{built.name}: {'source cache hit' if built.source_hit else 'built'} -> {out}")
 
 
 def hlc_simulate(n: int, build: dict, args) -> dict:
@@ -403,9 +395,6 @@ def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     if argv[:1] == ["_build"]:
         build_child(Path(argv[1]), Path(argv[2]))
-        return 0
-    if argv[:1] == ["_rebuild"]:
-        rebuild_child(Path(argv[1]), Path(argv[2]))
         return 0
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--sizes", type=int, nargs="+", default=list(SIZES))
