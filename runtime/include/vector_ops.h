@@ -6,7 +6,12 @@
 
 #include "hlc_sun_compat.h"
 
-/* Replace some operations of the serial vector `v` (before CVODE clones it). */
+/* Replace the operations of the serial vector `v` (before CVODE clones it): its clones defer
+ * their elementwise operations (vector_ops.c). */
 void hlc_install_vector_ops(N_Vector v);
+
+/* Run the deferred operations: before reading CVODE's vectors' data directly (every callback
+ * does first) and after every CVODE call, so that nothing stays queued outside CVODE. */
+void hlc_vectors_sync(void);
 
 #endif /* HLC_VECTOR_OPS_H */

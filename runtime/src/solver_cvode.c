@@ -131,6 +131,7 @@ static const char *state_name(const hlc_model *m, int32_t i) { return m->states[
 
 static int cv_rhs(sunrealtype t, N_Vector y, N_Vector ydot, void *ud) {
   sim *s = ud;
+  hlc_vectors_sync(); /* every callback that reads CVODE's vectors directly: vector_ops.c */
   hlc_real *f = NV_DATA_S(ydot);
   int rc = s->m->rhs(s->d, t, NV_DATA_S(y), f);
   if (s->m->n_states == 0) f[0] = 0.0; /* the dummy state */
@@ -164,6 +165,7 @@ static int cv_rhs(sunrealtype t, N_Vector y, N_Vector ydot, void *ud) {
  * everything. */
 static int cv_roots(sunrealtype t, N_Vector y, sunrealtype *g, void *ud) {
   sim *s = ud;
+  hlc_vectors_sync();
   s->d->zc_reuse = s->rhs_fresh && t == s->rhs_t;
   s->rhs_fresh = 0;
   int rc = s->m->zero_crossings(s->d, t, NV_DATA_S(y), g);
@@ -175,6 +177,7 @@ static int jac_dense(sunrealtype t, N_Vector y, N_Vector fy, SUNMatrix J, void *
                      N_Vector t1, N_Vector t2, N_Vector t3) {
   (void)t1; (void)t2; (void)t3;
   sim *s = ud;
+  hlc_vectors_sync();
   s->rhs_fresh = 0; /* the model's reals are about to be the Jacobian's */
   SUNMatZero(J);
   if (!s->model_jac_is_sparse)
@@ -200,6 +203,7 @@ static void load_pattern(sim *s, SUNMatrix J) {
 /* The Jacobian's values on the pattern in use (CSC order): the model's, else column-grouped
  * finite differences. */
 static int jac_values(sim *s, sunrealtype t, N_Vector y, N_Vector fy, hlc_real *val) {
+  hlc_vectors_sync();
   s->rhs_fresh = 0; /* the model's reals are about to be the Jacobian's */
   memset(val, 0, sizeof(hlc_real) * (size_t)s->nnz);
   if (s->m->jacobian) {
@@ -322,6 +326,7 @@ static int klu_solve_mirrored(SUNLinearSolver S, SUNMatrix A, N_Vector x, N_Vect
                               sunrealtype tol) {
   SUNLinearSolverContent_KLU c = (SUNLinearSolverContent_KLU)S->content;
   sim *s = c->common.user_data;
+  hlc_vectors_sync();
   int symmetric = s->mirror.jac_symmetric && hlc_mirror_symmetric(&s->mirror, NV_DATA_S(b));
   s->klu_solves++;
   if (s->q_current && symmetric) {
@@ -583,7 +588,9 @@ static void add_counters(void *mem, hlc_sim_stats *st) {
 static int restart(sim *s, hlc_real t) {
   add_counters(s->mem, s->st);
   s->conv_fails = 0;
-  return CVodeReInit(s->mem, t, s->y);
+  int f = CVodeReInit(s->mem, t, s->y);
+  hlc_vectors_sync();
+  return f;
 }
 
 /* Hybrid models: remember the values at an event's left limit. */
@@ -946,6 +953,7 @@ static int sim_step_to(sim *s, hlc_real tout) {
       d->frozen = 1; /* between events: cached linear systems need no checks (hlc_lu_current) */
       d->epoch += 1;
       f = CVode(mem, tout, s->y, &t, CV_NORMAL);
+      hlc_vectors_sync(); /* nothing stays queued outside CVODE (vector_ops.c) */
       d->frozen = 0;
     }
     if (f < 0) {
@@ -955,6 +963,7 @@ static int sim_step_to(sim *s, hlc_real tout) {
       st->t_end = tcur;
       /* last accepted solver state as a final row, so the result shows where it went wrong */
       if (tcur > d->t && CVodeGetDky(mem, tcur, 0, s->y) == CV_SUCCESS) {
+        hlc_vectors_sync();
         char keep[sizeof d->message];
         memcpy(keep, d->message, sizeof keep);
         if (outputs_at(s, tcur) == 0) emit(s, sink, st);

@@ -172,10 +172,11 @@ def test_band_lu_solves_every_width_to_rounding_level(builder, tmp_path):
 
 
 def test_vector_operations_match_sundials_bit_for_bit(builder, tmp_path):
-    # vector_ops.c (installed on CVODE's vectors) against SUNDIALS' serial operations
+    # vector_ops.c (installed on CVODE's vectors) against SUNDIALS' serial operations, and
+    # the deferred ones of the state vector's clones on CVODE's sequences of them
     proc = run_exe(builder.model_exe("vector_ops_check", internal=True), cwd=tmp_path)
     assert proc.returncode == 0, proc.stdout + proc.stderr
-    assert re.match(r"ok 3014 (avx2|portable)$", proc.stdout.strip()), proc.stdout
+    assert re.match(r"ok 3450 (avx2|portable)$", proc.stdout.strip()), proc.stdout
 
 
 def test_auto_takes_the_band_solver_for_a_narrow_sparse_model(builder, tmp_path):
