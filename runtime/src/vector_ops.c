@@ -10,11 +10,13 @@
  *     element as SUNDIALS' special cases: the results are bit-identical;
  *   - deferred: on CVODE's own vectors (the clones of the state vector) linear sums, scalings
  *     and constants are queued, not run, and the queue runs when anything else looks at the
- *     data, in blocks of BLOCK elements: every queued operation on one block, then the next
- *     block, so that a run of them (the prediction's q(q+1)/2 sums over the Nordsieck array,
- *     the corrections, the update) reads and writes the vectors from L1 once instead of
- *     streaming them from L2 once per operation. Each element gets the same operations in
- *     the same order: the results are the same bits.
+ *     data. The Nordsieck prediction (q(q+1)/2 sums over zn[0..q], recognised in the queue)
+ *     then runs element by element with the array in registers: q+1 loads and q stores per
+ *     element instead of 3 memory operations per sum. The rest runs in blocks of BLOCK
+ *     elements (every queued operation on one block, then the next). Each element gets the
+ *     same operations in the same order: the results are the same bits. Measured on the
+ *     1,000-segment chain: blocks alone gained nothing (the sums are not bound by L2 there),
+ *     the prediction in registers ~7 % of the run.
  *
  * What looks at the data: every other operation on those vectors (wrapped: the queue runs
  * first), an operation that involves another vector (the state vector wrapping the model's x,
