@@ -53,13 +53,15 @@ def test_aircraft_model_description_validates(aircraft_descriptions, tmp_path, f
 
 
 def test_binary_is_self_contained(fmu, tmp_path):
-    """Only libc and libm at run time (SUNDIALS is linked in), only the FMI API exported."""
+    """Only libc, libm and the dynamic loader at run time (SUNDIALS is linked in; the loader
+    provides the thread-local storage of runtime/src/vector_ops.c's queue), only the FMI API
+    exported."""
     with zipfile.ZipFile(fmu(CLUTCHES, 2, "both")) as zf:
         so = zf.extract("binaries/linux64/CoupledClutches.so", tmp_path)
     needed = subprocess.run(["readelf", "-d", so], capture_output=True, text=True).stdout
     libs = sorted(line.split("[")[1].rstrip("]") for line in needed.splitlines()
                   if "(NEEDED)" in line)
-    assert set(libs) <= {"libc.so.6", "libm.so.6"}, libs
+    assert set(libs) <= {"libc.so.6", "libm.so.6", "ld-linux-x86-64.so.2"}, libs
     symbols = subprocess.run(["nm", "-D", "--defined-only", so], capture_output=True,
                              text=True).stdout.split("\n")
     exported = [ln.split()[-1] for ln in symbols if ln.strip()]
