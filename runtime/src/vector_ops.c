@@ -154,6 +154,9 @@ static int prediction_at(int k, sunrealtype **zn) {
     chain[q + 1] = queue.op[k + q].z, q++;
   if (q < 2 || k + q * (q + 1) / 2 > queue.n) return 0;
   for (int j = 0; j <= q; j++) zn[j] = chain[q - j];
+  for (int j = 0; j < q; j++) /* distinct arrays, or the sums' order would matter */
+    for (int i = j + 1; i <= q; i++)
+      if (zn[i] == zn[j]) return 0;
   int at = k;
   for (int kk = 1; kk <= q; kk++)
     for (int j = q; j >= kk; j--, at++) {
