@@ -166,15 +166,20 @@ static int prediction_at(int k, sunrealtype **zn) {
   return q;
 }
 
-/* the prediction element by element, each element's q(q+1)/2 sums in registers */
-static void predict_plain(int q, sunrealtype **zn, sunindextype len) {
-  for (sunindextype i = 0; i < len; i++) {
+/* the prediction element by element from element i0, each element's q(q+1)/2 sums in
+ * registers */
+static void predict_from(int q, sunrealtype **zn, sunindextype i0, sunindextype len) {
+  for (sunindextype i = i0; i < len; i++) {
     sunrealtype v[Q_MAX + 1];
     for (int j = 0; j <= q; j++) v[j] = zn[j][i];
     for (int k = 1; k <= q; k++)
       for (int j = q; j >= k; j--) v[j - 1] = v[j - 1] + v[j];
     for (int j = 0; j < q; j++) zn[j][i] = v[j];
   }
+}
+
+static void predict_plain(int q, sunrealtype **zn, sunindextype len) {
+  predict_from(q, zn, 0, len);
 }
 
 #ifdef HLC_AVX2
@@ -193,13 +198,7 @@ predict_avx2_q(const int q, sunrealtype **zn, sunindextype len) {
 #pragma GCC unroll 6
     for (int j = 0; j < q; j++) _mm256_storeu_pd(zn[j] + i, v[j]);
   }
-  for (; i < len; i++) {
-    sunrealtype v[Q_MAX + 1];
-    for (int j = 0; j <= q; j++) v[j] = zn[j][i];
-    for (int k = 1; k <= q; k++)
-      for (int j = q; j >= k; j--) v[j - 1] = v[j - 1] + v[j];
-    for (int j = 0; j < q; j++) zn[j][i] = v[j];
-  }
+  predict_from(q, zn, i, len); /* the tail */
 }
 
 static HLC_AVX2 void predict_avx2(int q, sunrealtype **zn, sunindextype len) {
